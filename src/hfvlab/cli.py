@@ -93,6 +93,87 @@ def trim(
             typer.echo(f"  {z.real:+.6e} {z.imag:+.6e}j")
 
 
+Overrides = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="dotted override KEY=VALUE, e.g. faults.elevator1.sigma=0.5"),
+]
+
+
+def _load(path: str, overrides):
+    from hfvlab.scenarios.load import ScenarioError, load_scenario
+
+    try:
+        return load_scenario(path, overrides)
+    except ScenarioError as e:
+        fail(str(e))
+
+
+def _build(sc, controller, source):
+    from hfvlab.scenarios.build import build
+    from hfvlab.scenarios.load import ScenarioError
+
+    try:
+        return build(sc, controller, source)
+    except ScenarioError as e:
+        fail(str(e))
+
+
+def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = True):
+    """Run one scenario with one controller; write DIR/<controller>.nc; return the Dataset."""
+    import time
+    from pathlib import Path
+
+    import jax
+
+    from hfvlab.scenarios.load import scenario_to_toml
+    from hfvlab.sim.engine import simulate
+    from hfvlab.sim.solution import to_dataset, write_atomic
+    from hfvlab.vehicle.parameters import provenance_note
+
+    b = _build(sc, controller, source)
+    t0 = time.perf_counter()
+    recs, st = simulate(b.controller, b.config, b.setup)
+    jax.block_until_ready(recs)
+    wall = time.perf_counter() - t0
+    ds = to_dataset(
+        recs, st, b.controller, scenario_to_toml(sc),
+        extra_attrs={"vehicle_provenance": provenance_note(sc.vehicle), "wall_time_s": wall,
+                     "uncertainty": str(b.uncertainty)},
+    )  # fmt: skip
+    path = None
+    if out_dir is not None:
+        path = write_atomic(ds, Path(out_dir) / f"{b.controller.name}.nc")
+    return ds, wall, path
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    controller: Annotated[str | None, typer.Option(help="name or file.py:Class")] = None,
+    out: Annotated[str, typer.Option(help="output directory")] = "results/run",
+    overrides: Overrides = None,
+) -> None:
+    """Run one scenario and write OUT/<controller>.nc (xarray Dataset, netCDF)."""
+    from rich.console import Console
+
+    from hfvlab.sim.solution import summary
+
+    sc = _load(scenario, overrides)
+    console = Console(stderr=True)
+    with console.status(f"running {scenario} ({sc.duration:g} s simulated)"):
+        ds, wall, path = run_one(sc, controller, scenario, out)
+    s = summary(ds)
+    extra = ""
+    if "envelope_state" in ds.attrs:
+        extra += f" ({ds.attrs['envelope_state']} at t = {ds.attrs['envelope_time']:.3f} s)"
+    if "diverged_time" in ds.attrs:
+        extra += f" (diverged at t = {ds.attrs['diverged_time']:.3f} s)"
+    typer.echo(f"status: {s['status']}{extra}")
+    typer.echo(f"IAE  V = {s['iae_V']:.6g} ft s, h = {s['iae_h']:.6g} ft s")
+    typer.echo(f"RMSE V = {s['rmse_V']:.6g} ft/s, h = {s['rmse_h']:.6g} ft")
+    typer.echo(f"wall time: {wall:.2f} s (compile included); written {path}")
+
+
 def main() -> None:  # pragma: no cover - console entry for python -m
     app()
 

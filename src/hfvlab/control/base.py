@@ -1,0 +1,122 @@
+"""The controller interface.
+
+A controller is a small object with three methods. Its internal states (filters,
+compensators, adaptive estimates) are integrated with the plant by the engine, which does not
+know which controller it runs:
+
+``default_params() -> dict``
+    The gains and options it accepts, with defaults. A scenario's ``[controller.params]``
+    table overrides them; an unknown key is refused.
+
+``init(scenario_context, params) -> (ControllerParams pytree, initial controller state)``
+    Called once, in plain Python, before compilation: may solve Riccati equations, look up
+    the nominal vehicle, and so on. The state is a 1-D float64 array (possibly empty).
+
+``compute(signals, state, cparams) -> ControlOutput``
+    One pure JAX function of (t, measured plant state, reference, envelope, controller
+    state, params), evaluated at every Runge-Kutta stage (continuous-time, as the paper) or
+    at each control period (sampled-data).
+
+``ControlOutput`` carries the commands ``[delta1_cmd, delta2_cmd, Phi_cmd]`` (rad, rad, -),
+the controller-state derivative, the tracking errors ``z`` and compensated errors ``s`` (5,)
+for (V, h, gamma, alpha, Q) (``s = z`` for a controller without compensation), and a dict of
+further diagnostics (fixed keys, scalar values) to log.
+
+Contract: ``compute`` must be traceable by ``jax.jit`` and ``jax.vmap`` (no Python control
+flow on traced values) and return outputs of fixed shapes.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import jax.numpy as jnp
+
+from hfvlab.reference.envelopes import EnvelopeValues
+from hfvlab.reference.prefilter import Reference
+from hfvlab.vehicle.parameters import VehicleParams
+
+
+class Signals(NamedTuple):
+    """What a controller may read at one time.
+
+    t: time [s]; x: plant state (9,); Phi, delta_e: actuator positions measured one
+    integration step earlier (this breaks the algebraic loop between the velocity loop,
+    whose drag depends on delta_e, and the pitch loop, whose thrust moment depends on Phi);
+    ref: reference; env: envelope values.
+    """
+
+    t: jnp.ndarray
+    x: jnp.ndarray
+    Phi: jnp.ndarray
+    delta_e: jnp.ndarray
+    ref: Reference
+    env: EnvelopeValues
+
+
+class ControlOutput(NamedTuple):
+    commands: jnp.ndarray  # (3,) [delta1_cmd rad, delta2_cmd rad, Phi_cmd]
+    state_dot: jnp.ndarray  # (n_c,)
+    z: jnp.ndarray  # (5,) tracking errors V, h, gamma, alpha, Q
+    s: jnp.ndarray  # (5,) compensated errors
+    diagnostics: dict  # name -> scalar
+
+
+@dataclass(frozen=True)
+class ScenarioContext:
+    """What ``init`` may use: the nominal vehicle (controllers never see the perturbed one),
+    the initial plant state, the reference and envelopes at t = 0, the trim at the initial
+    condition, the actuator limits and the integration step."""
+
+    nominal: VehicleParams
+    x0: Any
+    ref0: Reference
+    env0: EnvelopeValues
+    trim0: Any
+    actuators: Any
+    dt: float
+    duration: float
+
+
+class ControllerError(ValueError):
+    """A controller that breaks the interface, or gains it cannot accept."""
+
+
+class AbstractController(ABC):
+    """Base class of all controllers; see the module docstring for the contract."""
+
+    #: registry name
+    name: str = "abstract"
+    #: whether the controller uses barrier functions on s_x: a barrier argument outside
+    #: its domain is then ``left_envelope``; otherwise leaving the envelope is
+    #: ``constraint_violated``
+    uses_barrier: bool = False
+    #: names of the diagnostics returned by ``compute``
+    diagnostic_names: tuple[str, ...] = ()
+    #: names of the controller states (for logging)
+    state_names: tuple[str, ...] = ()
+
+    @abstractmethod
+    def default_params(self) -> dict: ...
+
+    @abstractmethod
+    def init(self, ctx: ScenarioContext, params: dict) -> tuple[Any, jnp.ndarray]: ...
+
+    @abstractmethod
+    def compute(self, sig: Signals, state: jnp.ndarray, cp: Any) -> ControlOutput: ...
+
+    def resolve_params(self, given: dict | None) -> dict:
+        """Defaults overridden by ``given``; unknown keys are refused."""
+        defaults = self.default_params()
+        given = dict(given or {})
+        unknown = sorted(set(given) - set(defaults))
+        if unknown:
+            raise ControllerError(
+                f"controller {self.name!r} has no parameter(s) {', '.join(unknown)}; "
+                f"known: {', '.join(sorted(defaults))}"
+            )
+        out = dict(defaults)
+        out.update(given)
+        return out

@@ -1,0 +1,60 @@
+"""Names of the controllers shipped with hfvlab, and loading of user controllers.
+
+A user controller is a Python file with a subclass of
+:class:`hfvlab.control.base.AbstractController`, named as ``path/to/file.py:ClassName``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from pathlib import Path
+
+from hfvlab.control.base import AbstractController, ControllerError
+
+BUILTIN = {
+    "lqr": "hfvlab.control.lqr:LQR",
+    "pfcc": "hfvlab.control.pfcc:PFCC",
+    "cicc": "hfvlab.control.cicc:CICC",
+    "ciuc": "hfvlab.control.ciuc:CIUC",
+}
+
+
+def _load_module_class(mod_name: str, cls_name: str):
+    mod = importlib.import_module(mod_name)
+    return getattr(mod, cls_name)
+
+
+def get_controller(spec: str) -> AbstractController:
+    """The controller called ``spec``: a built-in name or ``file.py:ClassName``."""
+    if spec in BUILTIN:
+        mod, cls = BUILTIN[spec].split(":")
+        try:
+            return _load_module_class(mod, cls)()
+        except ModuleNotFoundError:
+            raise ControllerError(f"controller {spec!r} is not available in this version") from None
+    if ":" in spec:
+        path, cls_name = spec.rsplit(":", 1)
+        p = Path(path)
+        if not p.is_file():
+            raise ControllerError(f"controller file {path!r} does not exist")
+        modspec = importlib.util.spec_from_file_location(f"hfvlab_user_{p.stem}", p)
+        module = importlib.util.module_from_spec(modspec)
+        try:
+            modspec.loader.exec_module(module)
+        except Exception as e:  # a user file may fail in any way; say which
+            raise ControllerError(f"controller file {path!r} failed to import: {e}") from None
+        cls = getattr(module, cls_name, None)
+        if cls is None:
+            raise ControllerError(f"controller file {path!r} has no class {cls_name!r}")
+        if not (isinstance(cls, type) and issubclass(cls, AbstractController)):
+            raise ControllerError(
+                f"{path}:{cls_name} is not a subclass of hfvlab.control.base.AbstractController"
+            )
+        ctrl = cls()
+        if not getattr(ctrl, "name", None) or ctrl.name == "abstract":
+            ctrl.name = cls_name.lower()
+        return ctrl
+    raise ControllerError(
+        f"unknown controller {spec!r}; built-in: {', '.join(BUILTIN)}, or path/to/file.py:Class"
+    )

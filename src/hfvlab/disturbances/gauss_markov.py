@@ -1,0 +1,49 @@
+"""Second-order Gauss-Markov disturbances, eq. (17).
+
+    Delta_ddot_i = -Delta_dot_i - Delta_i + k_i * w_i,   k = 0.01 for i in {h, V}, 1 for
+    i in {gamma, alpha, Q},
+
+driven by independent Gaussian white noises w_i "with the variance of 1". A continuous-time
+white noise has no variance, so a convention is needed; hfvlab follows what a Simulink
+Random Number block does: a N(0, 1) sample held over each noise period T_n (configurable,
+``noise_period``), drawn from a seeded JAX PRNG. The held sequence is precomputed once per run
+(shape (n_samples, 5)), so the same seed gives the same run serially, batched or distributed.
+The output variance of (17) under this convention is about k^2 T_n / 2 (white-noise limit),
+so T_n matters: docs/paper-map.md records the default.
+
+The state of each process is [Delta, Delta_dot]; the five processes stack to 10 states, in
+the order V, h, gamma, alpha, Q.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+GM_ORDER = ("V", "h", "gamma", "alpha", "Q")
+
+
+def held_noise(key, duration: float, noise_period: float, n: int = 5):
+    """N(0, 1) samples (n_samples, n), one per noise period, for a run of ``duration`` s."""
+    n_samples = int(round(duration / noise_period)) + 2
+    return jax.random.normal(key, (n_samples, n), dtype=jnp.float64)
+
+
+def noise_at(noise, noise_period, t):
+    """The held noise sample in force at time ``t`` (5,)."""
+    i = jnp.clip(jnp.floor(t / noise_period + 1e-9).astype(jnp.int32), 0, noise.shape[0] - 1)
+    return noise[i]
+
+
+def gauss_markov_rhs(state, w, gain):
+    """d/dt of the stacked states (10,) = [Delta_V, Delta_V_dot, Delta_h, ...] for noise w (5,)
+    and gains k (5,), eq. (17)."""
+    d = state[0::2]
+    dd = state[1::2]
+    ddd = -dd - d + gain * w
+    return jnp.stack([dd, ddd], axis=1).reshape(-1)
+
+
+def gauss_markov_output(state):
+    """Delta (5,) in the order V, h, gamma, alpha, Q."""
+    return state[0::2]

@@ -1,0 +1,195 @@
+"""From a validated :class:`Scenario` to the engine's inputs."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from hfvlab.actuators.chain import ActuatorConfig
+from hfvlab.actuators.faults import FaultSchedule, FaultSetError, FaultWindow
+from hfvlab.control.base import AbstractController, ControllerError, ScenarioContext, Signals
+from hfvlab.control.registry import get_controller
+from hfvlab.disturbances.gauss_markov import GM_ORDER, held_noise
+from hfvlab.disturbances.uncertainty import apply_uncertainty, sample_uncertainty
+from hfvlab.reference.envelopes import ENVELOPE_STATES, Envelopes, envelope_at
+from hfvlab.reference.prefilter import StepPrefilter, reference_at
+from hfvlab.scenarios.load import ScenarioError
+from hfvlab.scenarios.schema import Scenario
+from hfvlab.sim.engine import SimConfig, SimSetup
+from hfvlab.vehicle.parameters import COEFFICIENT_NAMES, get_vehicle
+from hfvlab.vehicle.trim import TrimError, trim
+
+D = math.radians
+
+
+@dataclass(frozen=True)
+class Built:
+    """A scenario ready to run with one controller."""
+
+    scenario: Scenario
+    controller: AbstractController
+    config: SimConfig
+    setup: SimSetup
+    context: ScenarioContext
+    uncertainty: dict  # sigma_i applied to the plant
+
+
+def fault_schedule(sc: Scenario, source: str) -> FaultSchedule:
+    def conv(ws, deg):
+        out = []
+        for w in ws:
+            b = (D(w.bias_deg) if w.bias_deg is not None else 0.0) if deg else (w.bias or 0.0)
+            out.append(FaultWindow(w.t_begin, w.t_end, w.sigma, b))
+        return tuple(out)
+
+    try:
+        return FaultSchedule(
+            elevator1=conv(sc.faults.elevator1, True),
+            elevator2=conv(sc.faults.elevator2, True),
+            Phi=conv(sc.faults.Phi, False),
+        )
+    except FaultSetError as e:
+        raise ScenarioError(source, "faults", str(e)) from None
+
+
+def envelopes(sc: Scenario) -> Envelopes:
+    def rows(side):
+        return jnp.array(
+            [[getattr(getattr(sc.envelopes, x), side).__getattribute__(k) for k in "abc"]
+             for x in ENVELOPE_STATES]  # fmt: skip
+        )
+
+    return Envelopes(rows("lower"), rows("upper"))
+
+
+def uncertainty_sigma(sc: Scenario, key) -> dict:
+    """sigma_i applied to the plant: the fixed ones, plus sampled ones if ``sample``."""
+    sig = dict(sc.uncertainty.sigma)
+    if sc.uncertainty.sample:
+        names = (
+            list(COEFFICIENT_NAMES)
+            if sc.uncertainty.coefficients == "all"
+            else list(sc.uncertainty.coefficients)
+        )
+        vals = np.asarray(sample_uncertainty(key, names, sc.uncertainty.bound))
+        for n, v in zip(names, vals, strict=True):
+            sig.setdefault(n, float(v))
+    return sig
+
+
+def build(
+    sc: Scenario,
+    controller: str | AbstractController | None = None,
+    source: str = "scenario",
+    check_initial: bool = True,
+) -> Built:
+    """Resolve vehicle, trim, initial state, disturbances, faults and controller.
+
+    Raises:
+        ScenarioError: any problem, as one line naming the field.
+    """
+    ctrl = controller if isinstance(controller, AbstractController) else None
+    name = controller if isinstance(controller, str) else sc.controller.name
+    if ctrl is None:
+        try:
+            ctrl = get_controller(name)
+        except ControllerError as e:
+            raise ScenarioError(source, "controller", str(e)) from None
+    nominal = get_vehicle(sc.vehicle)
+    ini = sc.initial
+    try:
+        tr = trim(nominal, ini.V, ini.h, check_region=False)
+    except TrimError as e:
+        raise ScenarioError(source, "initial", str(e)) from None
+    alpha = tr.alpha if ini.alpha_deg == "trim" else D(ini.alpha_deg)
+    eta = [tr.eta[0], 0.0, tr.eta[1], 0.0] if ini.eta == "trim" else list(ini.eta)
+    x0 = np.array([ini.V, ini.h, D(ini.gamma_deg), alpha, D(ini.Q_deg_s), *eta])
+
+    key = jax.random.PRNGKey(sc.seed)
+    k_noise, k_unc = jax.random.split(key)
+    sigma = uncertainty_sigma(sc, k_unc)
+    plant = apply_uncertainty(nominal, sigma) if sigma else nominal
+
+    a = sc.actuators
+    act = ActuatorConfig(a.Phi_min, a.Phi_max, D(a.delta_max_deg), a.zeta_e1, a.zeta_e2)
+    faults = fault_schedule(sc, source)
+    r = sc.reference
+    pre = StepPrefilter(r.V0, r.h0, r.dV, r.dh, r.omega_V, r.omega_h, r.t_step)
+    env = envelopes(sc)
+    gm = sc.disturbances.gauss_markov
+    sn = sc.disturbances.sinusoid
+    noise = held_noise(k_noise, sc.duration, gm.noise_period)
+
+    ctx = ScenarioContext(
+        nominal=nominal, x0=x0, ref0=reference_at(pre, 0.0), env0=envelope_at(env, 0.0),
+        trim0=tr, actuators=act, dt=sc.dt, duration=sc.duration,
+    )  # fmt: skip
+    try:
+        params = ctrl.resolve_params(sc.params_for(ctrl.name))
+        cparams, c0 = ctrl.init(ctx, params)
+    except ControllerError as e:
+        raise ScenarioError(source, f"gains.{ctrl.name}", str(e)) from None
+
+    n_steps = int(round(sc.duration / sc.dt))
+    log_every = int(round(sc.log_interval / sc.dt))
+    ctrl_every = int(round(sc.control_period / sc.dt)) if sc.control_period else 0
+    cfg = SimConfig(
+        dt=sc.dt, n_steps=n_steps, log_every=log_every, control_every=ctrl_every,
+        constrained=tuple(x in sc.envelopes.enforce for x in ENVELOPE_STATES),
+    )  # fmt: skip
+    f64 = lambda v: jnp.asarray(v, dtype=jnp.float64)
+    setup = SimSetup(
+        plant=plant, actuators=act, faults=faults.arrays(), prefilter=pre, envelopes=env,
+        gm_gain=f64([gm.gain.get(k, 0.0) for k in GM_ORDER]),
+        gm_scale=f64([gm.scale.get(k, 1.0) for k in GM_ORDER]),
+        noise=noise, noise_period=f64(gm.noise_period), gm_on=f64(1.0 if gm.enabled else 0.0),
+        sin_on=f64(1.0 if sn.enabled else 0.0), sin_t_start=f64(sn.t_start),
+        sin_amp_V=f64(sn.amp_V), sin_amp_h=f64(sn.amp_h), sin_omega=f64(sn.omega),
+        x0=f64(x0), u_held0=f64(tr.inputs), c0=f64(c0), cparams=cparams,
+    )  # fmt: skip
+    built = Built(sc, ctrl, cfg, setup, ctx, sigma)
+    if check_initial:
+        check_interface_and_initial(built, source)
+    return built
+
+
+def check_interface_and_initial(b: Built, source: str) -> None:
+    """Evaluate the controller once at t = 0: shapes, finiteness, initial envelope."""
+    s = b.setup
+    sig = Signals(
+        jnp.asarray(0.0), s.x0, s.u_held0[0], s.u_held0[1], b.context.ref0, b.context.env0
+    )
+    name = b.controller.name
+    try:
+        out = b.controller.compute(sig, s.c0, s.cparams)
+    except Exception as e:  # a user controller may fail in any way; say so in one line
+        raise ScenarioError(source, "controller", f"{name}: compute() failed at t = 0: {e}") from None
+    checks = [
+        (np.shape(out.commands) == (3,), f"commands must have shape (3,), got {np.shape(out.commands)}"),
+        (np.shape(out.state_dot) == np.shape(s.c0),
+         f"state derivative must have shape {np.shape(s.c0)}, got {np.shape(out.state_dot)}"),
+        (np.shape(out.z) == (5,) and np.shape(out.s) == (5,), "z and s must have shape (5,)"),
+    ]  # fmt: skip
+    for ok, msg in checks:
+        if not ok:
+            raise ScenarioError(source, "controller", f"{name}: {msg}")
+    for label, arr in [("commands", out.commands), ("state derivative", out.state_dot),
+                       ("z", out.z), ("s", out.s)]:  # fmt: skip
+        if not np.all(np.isfinite(np.asarray(arr))):
+            raise ScenarioError(source, "controller", f"{name}: non-finite {label} at t = 0")
+    env = b.context.env0
+    sv = np.asarray(out.s)
+    for i, x in enumerate(ENVELOPE_STATES):
+        if not b.config.constrained[i]:
+            continue
+        lo, hi = -float(env.k_L[i]), float(env.k_H[i])
+        if not lo < sv[i] < hi:
+            raise ScenarioError(
+                source, f"initial.{x}",
+                f"initial error s_{x}(0) = {sv[i]:.6g} lies outside the envelope "
+                f"({lo:.6g}, {hi:.6g})",
+            )  # fmt: skip

@@ -1,0 +1,262 @@
+"""The closed-loop simulation engine: plant, actuators with limits and faults, disturbances,
+reference and controller as one ODE, integrated by fixed-step RK4 in ``jax.lax.scan``.
+
+State integrated: z = [plant x (9), Gauss-Markov disturbances (10), controller state (n_c)].
+
+* Continuous-time (default, as the paper): the controller is evaluated at every RK4 stage.
+* Sampled-data (``control_every = N``): the controller is evaluated at t = k N dt only; its
+  commands and its state derivative are held (zero-order hold) until the next sample, as a
+  flight computer running at period N dt would do.
+
+The controller reads the actuator positions measured at the first stage of the previous
+step (one step of measurement delay), see :class:`hfvlab.control.base.Signals`.
+
+Logging is decimated: one record every ``log_every`` steps plus the final time.
+
+Failure is a result: each step checks the envelope (first stage) and the state. A
+non-finite or physically meaningless state (V outside [100, 1e5] ft/s, |gamma| or |alpha|
+over 90 deg) freezes the run at its last good state and records ``diverged`` with its time;
+a compensated error s_x on or outside (-k_L, k_H) records ``left_envelope`` for a barrier
+controller and ``constraint_violated`` for any other, with the state and time. The first
+event is the run's status; a batch member that fails does not affect the others.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from hfvlab.actuators.chain import ActuatorConfig, actuator_positions
+from hfvlab.actuators.faults import FaultArrays
+from hfvlab.control.base import AbstractController, ControlOutput, Signals
+from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_rhs, noise_at
+from hfvlab.disturbances.sinusoid import sinusoid_at
+from hfvlab.reference.envelopes import Envelopes, envelope_at
+from hfvlab.reference.prefilter import StepPrefilter, reference_at
+from hfvlab.sim.rk4 import rk4_step
+from hfvlab.vehicle.dynamics import ganged_inputs, rhs
+from hfvlab.vehicle.parameters import VehicleParams
+
+N_PLANT = 9
+N_GM = 10
+STATUS_CODES = ("ok", "constraint_violated", "left_envelope", "diverged")
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class SimSetup:
+    """Everything a run needs that may differ between batch members (a pytree)."""
+
+    plant: VehicleParams  # the plant's (possibly perturbed) vehicle
+    actuators: ActuatorConfig
+    faults: FaultArrays
+    prefilter: StepPrefilter
+    envelopes: Envelopes
+    gm_gain: jnp.ndarray  # (5,) k_i of eq. (17)
+    gm_scale: jnp.ndarray  # (5,) unit conversion of Delta_i into its state equation
+    noise: jnp.ndarray  # (n_samples, 5) held N(0,1) samples
+    noise_period: jnp.ndarray  # s
+    gm_on: jnp.ndarray  # 1.0 or 0.0
+    sin_on: jnp.ndarray
+    sin_t_start: jnp.ndarray
+    sin_amp_V: jnp.ndarray
+    sin_amp_h: jnp.ndarray
+    sin_omega: jnp.ndarray
+    x0: jnp.ndarray  # (9,)
+    u_held0: jnp.ndarray  # (2,) actuator positions [Phi, delta_e] assumed before t = 0
+    c0: jnp.ndarray  # (n_c,)
+    cparams: Any  # controller parameter pytree
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Static (compile-time) settings."""
+
+    dt: float = 1e-3
+    n_steps: int = 300_000
+    log_every: int = 10
+    control_every: int = 0  # 0: continuous-time
+    constrained: tuple[bool, ...] = field(default=(True, True, True, True, True))
+
+
+def _split(z, n_c):
+    return z[:N_PLANT], z[N_PLANT : N_PLANT + N_GM], z[N_PLANT + N_GM :]
+
+
+def _disturbance(setup: SimSetup, t, gm):
+    gmv = setup.gm_on * setup.gm_scale * gauss_markov_output(gm)
+    sv = setup.sin_on * sinusoid_at(
+        t, setup.sin_t_start, setup.sin_amp_V, setup.sin_amp_h, setup.sin_omega
+    )
+    return gmv + sv
+
+
+def _evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held):
+    x, _, c = _split(z, None)
+    sig = Signals(
+        t, x, held[0], held[1], reference_at(setup.prefilter, t), envelope_at(setup.envelopes, t)
+    )
+    return ctrl.compute(sig, c, setup.cparams)
+
+
+def closed_loop_rhs(ctrl: AbstractController, setup: SimSetup, held):
+    """dz/dt(t, z) of the continuous-time closed loop with actuator measurement ``held``
+    (for reference solutions with other integrators)."""
+    return lambda t, z: _closed_loop(setup, t, z, _evaluate_controller(ctrl, setup, t, z, held))[0]
+
+
+def _closed_loop(setup: SimSetup, t, z, out: ControlOutput):
+    """dz/dt for controller output ``out`` at time t, and the actuator/disturbance signals."""
+    x, gm, _ = _split(z, None)
+    pos = actuator_positions(setup.actuators, setup.faults, t, out.commands)
+    dist = _disturbance(setup, t, gm)
+    w = noise_at(setup.noise, setup.noise_period, t)
+    xdot = rhs(t, x, ganged_inputs(setup.plant, pos["Phi"], pos["delta_e"]), setup.plant, dist)
+    gmdot = gauss_markov_rhs(gm, w, setup.gm_gain)
+    return jnp.concatenate([xdot, gmdot, out.state_dot]), pos, dist
+
+
+def _bad_state(x):
+    V, gamma, alpha = x[0], x[2], x[3]
+    half_pi = 0.5 * math.pi
+    return (
+        ~jnp.all(jnp.isfinite(x))
+        | (V < 100.0)
+        | (V > 1e5)
+        | (jnp.abs(gamma) > half_pi)
+        | (jnp.abs(alpha) > half_pi)
+    )
+
+
+def _record(setup, t, z, out: ControlOutput, pos, dist):
+    x, gm, c = _split(z, None)
+    ref = reference_at(setup.prefilter, t)
+    env = envelope_at(setup.envelopes, t)
+    return {
+        "t": t,
+        "x": x,
+        "ref": jnp.stack([ref.V, ref.V_dot, ref.h, ref.h_dot]),
+        "commands": out.commands,
+        "Phi_cmd": pos["Phi_cmd_limited"],
+        "delta1_cmd": pos["delta1_cmd_limited"],
+        "delta2_cmd": pos["delta2_cmd_limited"],
+        "Phi": pos["Phi"],
+        "delta1": pos["delta1"],
+        "delta2": pos["delta2"],
+        "delta_e": pos["delta_e"],
+        "sigma": pos["sigma"],
+        "nu": pos["nu"],
+        "dist": dist,
+        "z": out.z,
+        "s": out.s,
+        "k_L": env.k_L,
+        "k_H": env.k_H,
+        "c": c,
+        "diag": out.diagnostics,
+    }
+
+
+def _make_run(ctrl: AbstractController, cfg: SimConfig):
+    dt = cfg.dt
+    constrained = jnp.asarray(cfg.constrained)
+    sampled = cfg.control_every > 0
+
+    def run(setup: SimSetup):
+        z0 = jnp.concatenate([setup.x0, jnp.zeros(N_GM), setup.c0])
+        held0 = setup.u_held0
+        out0 = _evaluate_controller(ctrl, setup, 0.0, z0, held0)
+
+        def step(carry, _):
+            z, held, out_h, n, div_t, ev_t, ev_state = carry
+            t = n * dt
+            if sampled:
+                fresh = _evaluate_controller(ctrl, setup, t, z, held)
+                take = (n % cfg.control_every) == 0
+                out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), fresh, out_h)
+                f = lambda tt, zz: _closed_loop(setup, tt, zz, out)[0]
+                k1, pos, _ = _closed_loop(setup, t, z, out)
+            else:
+                out = _evaluate_controller(ctrl, setup, t, z, held)
+
+                def f(tt, zz):
+                    return _closed_loop(setup, tt, zz, _evaluate_controller(ctrl, setup, tt, zz,
+                                                                            held))[0]  # fmt: skip
+
+                k1, pos, _ = _closed_loop(setup, t, z, out)
+            z_new = rk4_step(f, t, z, dt, k1)
+            # envelope at the first stage: strictly inside (-k_L, k_H) is required
+            env = envelope_at(setup.envelopes, t)
+            outside = constrained & ((out.s <= -env.k_L) | (out.s >= env.k_H) |
+                                     ~jnp.isfinite(out.s))  # fmt: skip
+            first_ev = jnp.isinf(ev_t) & jnp.any(outside) & jnp.isinf(div_t)
+            ev_t = jnp.where(first_ev, t, ev_t)
+            ev_state = jnp.where(first_ev, jnp.argmax(outside), ev_state)
+            bad = _bad_state(z_new[:N_PLANT]) | ~jnp.all(jnp.isfinite(z_new))
+            frozen = jnp.isfinite(div_t)
+            div_t = jnp.where(~frozen & bad, t + dt, div_t)
+            keep = frozen | bad
+            z_next = jnp.where(keep, z, z_new)
+            held_next = jnp.where(keep, held, jnp.stack([pos["Phi"], pos["delta_e"]]))
+            return (z_next, held_next, out, n + 1, div_t, ev_t, ev_state), None
+
+        def block(carry, _):
+            z, held, out_h, n = carry[0], carry[1], carry[2], carry[3]
+            t = n * dt
+            out = out_h if sampled else _evaluate_controller(ctrl, setup, t, z, held)
+            _, pos, dist = _closed_loop(setup, t, z, out)
+            rec = _record(setup, t, z, out, pos, dist)
+            carry, _ = jax.lax.scan(step, carry, None, length=cfg.log_every)
+            return carry, rec
+
+        n_blocks = cfg.n_steps // cfg.log_every
+        init = (z0, held0, out0, jnp.asarray(0, dtype=jnp.int64), jnp.inf, jnp.inf,
+                jnp.asarray(-1, dtype=jnp.int64))  # fmt: skip
+        carry, recs = jax.lax.scan(block, init, None, length=n_blocks)
+        z, held, out_h, n, div_t, ev_t, ev_state = carry
+        t_end = n * dt
+        out = out_h if sampled else _evaluate_controller(ctrl, setup, t_end, z, held)
+        _, pos, dist = _closed_loop(setup, t_end, z, out)
+        last = _record(setup, t_end, z, out, pos, dist)
+        recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
+        status = jnp.where(
+            jnp.isfinite(div_t) & ~(ev_t < div_t),
+            3,
+            jnp.where(jnp.isfinite(ev_t), 2 if ctrl.uses_barrier else 1, 0),
+        )
+        return recs, {"status": status, "diverged_t": div_t, "envelope_t": ev_t,
+                      "envelope_state": ev_state}  # fmt: skip
+
+    return run
+
+
+_CACHE: dict = {}
+
+
+def compiled_runner(ctrl: AbstractController, cfg: SimConfig, batched: bool = False):
+    """The jitted run function for this controller and configuration (cached)."""
+    key = (id(ctrl), type(ctrl), cfg, batched)
+    if key not in _CACHE:
+        run = _make_run(ctrl, cfg)
+        _CACHE[key] = (jax.jit(jax.vmap(run)) if batched else jax.jit(run), ctrl)
+    return _CACHE[key][0]
+
+
+def simulate(ctrl: AbstractController, cfg: SimConfig, setup: SimSetup):
+    """One run. Returns (records dict of arrays, status dict)."""
+    return compiled_runner(ctrl, cfg)(setup)
+
+
+def simulate_batch(ctrl: AbstractController, cfg: SimConfig, setups: SimSetup):
+    """A batch of runs: every leaf of ``setups`` has a leading batch axis."""
+    return compiled_runner(ctrl, cfg, batched=True)(setups)
+
+
+def stack_setups(setups: list[SimSetup]) -> SimSetup:
+    """Stack setups along a new leading axis for :func:`simulate_batch`."""
+    return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *setups)
+
+

@@ -1,0 +1,117 @@
+"""Solutions: status, xarray Datasets (netCDF), and the short summary of a run."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from hfvlab import __version__
+from hfvlab.analysis.metrics import envelope_margin, iae, rmse
+from hfvlab.reference.envelopes import ENVELOPE_STATES
+from hfvlab.sim.engine import STATUS_CODES
+from hfvlab.vehicle.state import STATE_NAMES
+
+
+def status_of(st: dict, index=None) -> dict:
+    """Plain-Python status from the engine's status arrays (of batch member ``index``)."""
+    pick = (lambda a: np.asarray(a)[index]) if index is not None else np.asarray
+    code = int(pick(st["status"]))
+    out = {"status": STATUS_CODES[code]}
+    dt_, et = float(pick(st["diverged_t"])), float(pick(st["envelope_t"]))
+    if math.isfinite(et):
+        out["envelope_state"] = ENVELOPE_STATES[int(pick(st["envelope_state"]))]
+        out["envelope_time"] = et
+    if math.isfinite(dt_):
+        out["diverged_time"] = dt_
+    return out
+
+
+def to_dataset(recs: dict, status: dict, controller, scenario_toml: str, extra_attrs=None,
+               index=None) -> xr.Dataset:  # fmt: skip
+    """An xarray Dataset of a run (or of member ``index`` of a batch)."""
+    g = (lambda a: np.asarray(a)[index]) if index is not None else np.asarray
+    t = g(recs["t"])
+    x = g(recs["x"])
+    data = {}
+    units = {"V": "ft/s", "h": "ft", "gamma": "rad", "alpha": "rad", "Q": "rad/s"}
+    for i, n in enumerate(STATE_NAMES):
+        data[n] = (("t",), x[:, i], {"units": units.get(n, "1")})
+    ref = g(recs["ref"])
+    data["V_ref"] = (("t",), ref[:, 0], {"units": "ft/s"})
+    data["V_ref_dot"] = (("t",), ref[:, 1], {"units": "ft/s^2"})
+    data["h_ref"] = (("t",), ref[:, 2], {"units": "ft"})
+    data["h_ref_dot"] = (("t",), ref[:, 3], {"units": "ft/s"})
+    data["Phi_cmd"] = (("t",), g(recs["Phi_cmd"]), {"long_name": "Phi command (limited)"})
+    data["Phi"] = (("t",), g(recs["Phi"]), {"long_name": "actual Phi"})
+    for k in ("delta1_cmd", "delta2_cmd", "delta1", "delta2", "delta_e"):
+        data[k] = (("t",), g(recs[k]), {"units": "rad"})
+    # the paper's single elevator command: the (healthy) mean of the two commands
+    data["delta_e_cmd"] = (("t",), 0.5 * (g(recs["delta1_cmd"]) + g(recs["delta2_cmd"])),
+                           {"units": "rad"})  # fmt: skip
+    sig, nu = g(recs["sigma"]), g(recs["nu"])
+    for i, a in enumerate(("elevator1", "elevator2", "Phi")):
+        data[f"fault_sigma_{a}"] = (("t",), sig[:, i])
+        data[f"fault_bias_{a}"] = (("t",), nu[:, i], {"units": "rad" if i < 2 else "1"})
+    dist = g(recs["dist"])
+    for i, n in enumerate(ENVELOPE_STATES):
+        data[f"dist_{n}"] = (("t",), dist[:, i], {"long_name": f"external disturbance on {n}_dot"})
+    z, s, kL, kH = g(recs["z"]), g(recs["s"]), g(recs["k_L"]), g(recs["k_H"])
+    for i, n in enumerate(ENVELOPE_STATES):
+        u = units[n]
+        data[f"z_{n}"] = (("t",), z[:, i], {"units": u})
+        data[f"s_{n}"] = (("t",), s[:, i], {"units": u})
+        data[f"env_lower_{n}"] = (("t",), -kL[:, i], {"units": u})
+        data[f"env_upper_{n}"] = (("t",), kH[:, i], {"units": u})
+    c = g(recs["c"])
+    names = list(getattr(controller, "state_names", ()))
+    for j in range(c.shape[1]):
+        nm = names[j] if j < len(names) else f"c{j}"
+        data[f"ctrl_{nm}"] = (("t",), c[:, j])
+    for k, v in recs["diag"].items():
+        data[f"diag_{k}"] = (("t",), g(v))
+    st = status_of(status, index)
+    attrs = {
+        "status": st["status"],
+        "controller": controller.name,
+        "scenario_toml": scenario_toml,
+        "hfvlab_version": __version__,
+    }
+    for k, v in st.items():
+        if k != "status":
+            attrs[k] = v
+    attrs.update(extra_attrs or {})
+    return xr.Dataset(data, coords={"t": ("t", t, {"units": "s"})}, attrs=attrs)
+
+
+def write_atomic(ds: xr.Dataset, path: Path) -> Path:
+    """Write netCDF to a temporary file beside ``path``, then rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def summary(ds: xr.Dataset) -> dict:
+    """Status, IAE and RMSE per channel, smallest envelope margin per state."""
+    t = ds["t"].values
+    out = {"status": ds.attrs["status"]}
+    for n in ("V", "h"):
+        out[f"iae_{n}"] = iae(t, ds[f"z_{n}"].values)
+        out[f"rmse_{n}"] = rmse(t, ds[f"z_{n}"].values)
+    for n in ENVELOPE_STATES:
+        out[f"margin_{n}"] = envelope_margin(
+            ds[f"s_{n}"].values, ds[f"env_lower_{n}"].values, ds[f"env_upper_{n}"].values
+        )
+    return out
