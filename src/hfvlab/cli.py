@@ -180,4 +180,3 @@ def main() -> None:  # pragma: no cover - console entry for python -m
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
-

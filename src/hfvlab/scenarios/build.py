@@ -59,8 +59,10 @@ def fault_schedule(sc: Scenario, source: str) -> FaultSchedule:
 def envelopes(sc: Scenario) -> Envelopes:
     def rows(side):
         return jnp.array(
-            [[getattr(getattr(sc.envelopes, x), side).__getattribute__(k) for k in "abc"]
-             for x in ENVELOPE_STATES]  # fmt: skip
+            [
+                [getattr(getattr(sc.envelopes, x), side).__getattribute__(k) for k in "abc"]
+                for x in ENVELOPE_STATES
+            ]  # fmt: skip
         )
 
     return Envelopes(rows("lower"), rows("upper"))
@@ -167,7 +169,9 @@ def check_interface_and_initial(b: Built, source: str) -> None:
     try:
         out = b.controller.compute(sig, s.c0, s.cparams)
     except Exception as e:  # a user controller may fail in any way; say so in one line
-        raise ScenarioError(source, "controller", f"{name}: compute() failed at t = 0: {e}") from None
+        raise ScenarioError(
+            source, "controller", f"{name}: compute() failed at t = 0: {e}"
+        ) from None
     checks = [
         (np.shape(out.commands) == (3,), f"commands must have shape (3,), got {np.shape(out.commands)}"),
         (np.shape(out.state_dot) == np.shape(s.c0),

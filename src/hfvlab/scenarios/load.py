@@ -105,8 +105,10 @@ def validate(doc: dict, source: str) -> Scenario:
             msg = rest
         if err["type"] == "extra_forbidden":
             msg = "unknown key"
-        elif "input" in err and err["type"] not in ("missing",) and not isinstance(
-            err["input"], dict
+        elif (
+            "input" in err
+            and err["type"] not in ("missing",)
+            and not isinstance(err["input"], dict)
         ):
             msg = f"{msg} (got {err['input']!r})"
         raise ScenarioError(source, field or "(top level)", msg) from None
@@ -166,7 +168,9 @@ def _dumps(d: dict, prefix: str = "") -> str:
     for k, v in d.items():
         if v is None:
             continue
-        if isinstance(v, dict) or (isinstance(v, list) and v and all(isinstance(x, dict) for x in v)):
+        if isinstance(v, dict) or (
+            isinstance(v, list) and v and all(isinstance(x, dict) for x in v)
+        ):
             tables.append((k, v))
         else:
             lines.append(f"{_key(k)} = {_toml_value(v)}")

@@ -258,7 +258,9 @@ class Scenario(Strict):
         if not divides(self.duration, self.dt):
             raise ValueError(f"dt: {self.dt} s does not divide duration = {self.duration} s")
         if not divides(self.log_interval, self.dt):
-            raise ValueError(f"log_interval: {self.log_interval} s is not a multiple of dt = {self.dt}")
+            raise ValueError(
+                f"log_interval: {self.log_interval} s is not a multiple of dt = {self.dt}"
+            )
         if not divides(self.duration, self.log_interval):
             raise ValueError(
                 f"log_interval: {self.log_interval} s does not divide duration = {self.duration}"

@@ -238,7 +238,8 @@ _CACHE: dict = {}
 
 def compiled_runner(ctrl: AbstractController, cfg: SimConfig, batched: bool = False):
     """The jitted run function for this controller and configuration (cached)."""
-    key = (id(ctrl), type(ctrl), cfg, batched)
+    # controllers are stateless: the compiled loop depends on the class and the config only
+    key = (type(ctrl), ctrl.name, cfg, batched)
     if key not in _CACHE:
         run = _make_run(ctrl, cfg)
         _CACHE[key] = (jax.jit(jax.vmap(run)) if batched else jax.jit(run), ctrl)
@@ -258,5 +259,3 @@ def simulate_batch(ctrl: AbstractController, cfg: SimConfig, setups: SimSetup):
 def stack_setups(setups: list[SimSetup]) -> SimSetup:
     """Stack setups along a new leading axis for :func:`simulate_batch`."""
     return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *setups)
-
-

@@ -44,9 +44,7 @@ class TrimResult:
     @property
     def state(self) -> np.ndarray:
         """Plant state (9,) at trim."""
-        return np.array(
-            [self.V, self.h, 0.0, self.alpha, 0.0, self.eta[0], 0.0, self.eta[1], 0.0]
-        )
+        return np.array([self.V, self.h, 0.0, self.alpha, 0.0, self.eta[0], 0.0, self.eta[1], 0.0])
 
     @property
     def inputs(self) -> np.ndarray:

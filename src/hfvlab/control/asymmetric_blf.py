@@ -1,0 +1,41 @@
+"""The time-varying asymmetric barrier Lyapunov function, eq. (10)-(11).
+
+L = Z^2 / 2 with Z = k_H k_L s / ((k_H - s)(k_L + s)), defined for -k_L < s < k_H; Z tends
+to -inf and +inf at the lower and upper edges. Eq. (11): dZ/dt = phi s_dot + varsigma with
+phi = dZ/ds and varsigma = dZ/dk_H k_H_dot + dZ/dk_L k_L_dot.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+
+
+class BLF(NamedTuple):
+    Z: jnp.ndarray  # transformed error
+    phi: jnp.ndarray  # dZ/ds > 0
+    varsigma: jnp.ndarray  # dZ/dk_H k_H_dot + dZ/dk_L k_L_dot
+    beta: jnp.ndarray  # s / Z = (k_H - s)(k_L + s) / (k_H k_L)
+
+
+def transformed_error(s, k_L, k_H):
+    """Z of eq. (10)."""
+    return k_H * k_L * s / ((k_H - s) * (k_L + s))
+
+
+def asymmetric_blf(s, k_L, k_H, k_L_dot, k_H_dot) -> BLF:
+    """Z, phi, varsigma of eq. (10)-(11) and beta_x (below (15))."""
+    a = k_H - s
+    b = k_L + s
+    Z = k_H * k_L * s / (a * b)
+    phi = k_H * k_L * (s**2 + k_H * k_L) / (a**2 * b**2)
+    varsigma = k_H * k_L_dot * s**2 / (a * b**2) - k_L * k_H_dot * s**2 / (a**2 * b)
+    beta = a * b / (k_H * k_L)
+    return BLF(Z, phi, varsigma, beta)
+
+
+def symmetric_log_blf(s, k):
+    """Tee and Ge's log-type BLF L = 1/2 log(k^2 / (k^2 - s^2)) (the paper's [32]):
+    returns (L, dL/ds = s / (k^2 - s^2))."""
+    return 0.5 * jnp.log(k**2 / (k**2 - s**2)), s / (k**2 - s**2)

@@ -1,0 +1,75 @@
+"""The fixed-time command filter, eq. (8), and the settling-time bound of Lemma 3.
+
+x1_dot = x2 - tau1 [x1 - x_r]^p1 - iota1 [x1 - x_r]^q1
+x2_dot =    - tau2 [x1 - x_r]^p2 - iota2 [x1 - x_r]^q2,   p2 = 2 p1 - 1, q2 = 2 q1 - 1,
+
+x1 estimates the input x_r and x2 its derivative. The input may be limited in magnitude
+before filtering (command-filtered backstepping's usual magnitude limit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from scipy.linalg import solve_continuous_lyapunov
+
+from hfvlab.control.signed_power import signed_power
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class FilterGains:
+    tau1: float
+    tau2: float
+    iota1: float
+    iota2: float
+    p1: float
+    q1: float
+
+    @property
+    def p2(self):
+        return 2 * self.p1 - 1
+
+    @property
+    def q2(self):
+        return 2 * self.q1 - 1
+
+
+def fixed_time_filter(state, x_r, g: FilterGains, limit=None):
+    """d/dt [x1, x2] of eq. (8) for input ``x_r`` (optionally limited to |x_r| <= limit)."""
+    if limit is not None:
+        x_r = jnp.clip(x_r, -limit, limit)
+    e = state[0] - x_r
+    x1_dot = state[1] - g.tau1 * signed_power(e, g.p1) - g.iota1 * signed_power(e, g.q1)
+    x2_dot = -g.tau2 * signed_power(e, 2 * g.p1 - 1) - g.iota2 * signed_power(e, 2 * g.q1 - 1)
+    return jnp.stack([x1_dot, x2_dot])
+
+
+def settling_time_bound(g: FilterGains, Q1=None, Q2=None, xi=None) -> dict:
+    """T_1,max of Lemma 3 with P_i from Gamma_i^T P_i + P_i Gamma_i = -Q_i.
+
+    The paper writes P Gamma + Gamma P = -Q; with a non-symmetric Gamma the Lyapunov equation
+    is Gamma^T P + P Gamma = -Q (docs/paper-map.md). Q_i default to the identity and xi to
+    its largest admissible value lambda_min(P_1).
+    """
+    G1 = np.array([[-g.tau1, 1.0], [-g.tau2, 0.0]])
+    G2 = np.array([[-g.iota1, 1.0], [-g.iota2, 0.0]])
+    for G, name in ((G1, "Gamma_1"), (G2, "Gamma_2")):
+        if np.max(np.linalg.eigvals(G).real) >= 0:
+            raise ValueError(f"{name} is not Hurwitz: the filter gains must be positive")
+    Q1 = np.eye(2) if Q1 is None else np.asarray(Q1)
+    Q2 = np.eye(2) if Q2 is None else np.asarray(Q2)
+    # solve_continuous_lyapunov(A, Q) solves A X + X A^H = Q; with A = Gamma^T this is
+    # Gamma^T P + P Gamma = -Q
+    P1 = solve_continuous_lyapunov(G1.T, -Q1)
+    P2 = solve_continuous_lyapunov(G2.T, -Q2)
+    lmin = lambda M: float(np.min(np.linalg.eigvalsh(M)))
+    lmax = lambda M: float(np.max(np.linalg.eigvalsh(M)))
+    xi = lmin(P1) if xi is None else xi
+    T = lmax(P2) ** (2 - g.q1) / ((1 - g.q1) * lmin(Q2)) + lmax(P1) / (
+        (g.p1 - 1) * xi ** (g.p1 - 1) * lmin(Q1)
+    )
+    return {"T1_max": T, "P1": P1, "P2": P2, "xi": xi, "Gamma_1": G1, "Gamma_2": G2}

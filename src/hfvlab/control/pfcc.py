@@ -1,0 +1,302 @@
+"""PFCC: the proposed fixed-time command-filtered fault-tolerant controller, eq. (8)-(15).
+
+Two forms, chosen with the parameter ``form``:
+
+``printed``
+    Eq. (8), (9), (13), (14) exactly as printed with the gains of §5 (typos fixed, see
+    docs/paper-map.md): every law u = -c sg(Z c | eps) / (phi g), the compensators with sgn,
+    the leakage -rho sigma xi_hat towards 0, and the cross terms as printed.
+
+``working`` (default)
+    The printed laws with the smallest set of changes found to keep every envelope on the
+    paper scenario (docs/pfcc-diagnosis.md gives the evidence). Each change is a switch that
+    can be turned off alone (``--set gains.pfcc.SWITCH=false``):
+
+    - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
+      form is zero at Z = 0, so the trim inputs could only come from standing errors; the
+      exact form carries the model feedforward (phi zeta^T f) through, as backstepping does.
+    - ``weighted_cross_terms``: the cross term Z_h phi_h V beta_gamma of alpha_c is weighted
+      by w_h = 1 / V0^2 (a weighted Lyapunov function L = w_h L_h + L_gamma + ...), since an
+      error of 1 ft and one of 1 rad are not comparable; printed, 0.5 ft of altitude error
+      asks for ~1e4 rad of alpha.
+    - ``leak_to_nominal``: the leakage of the fault estimates pulls xi_hat towards its
+      healthy value 1 instead of 0 (sigma (xi_hat - 1)); towards 0 it halves the elevator
+      command within a fraction of a second.
+    - ``smooth_compensator``: sgn(chi) in (9) replaced by sg(chi | eps_chi); with ell = 0.5 the
+      discontinuous term makes chi chatter at every step of a fixed-step integrator.
+    - ``virtual_limits``: the virtual commands are limited in magnitude about their trim
+      values before the command filters (command-filtered backstepping's magnitude limits),
+      with the compensators absorbing the difference.
+    - gains: ``kappa_*`` and the command-filter gains differ from §5 where the diagnosis
+      shows the loops were ordered against the bandwidth hierarchy; each is a parameter.
+
+Controller state (16): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
+Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi] and
+robust-term estimates [vartheta_V, vartheta_h, vartheta_gamma, vartheta_alpha, vartheta_Q].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+
+from hfvlab.control.asymmetric_blf import asymmetric_blf
+from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
+from hfvlab.control.compensator import compensating_dynamics
+from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
+from hfvlab.control.signed_power import sg, signed_power
+from hfvlab.control.switching_term import switching_coefficients, switching_term
+from hfvlab.vehicle.decomposition import (
+    alpha_regressors,
+    gamma_regressors,
+    pitch_regressors,
+    velocity_regressors,
+)
+from hfvlab.vehicle.parameters import VehicleParams
+
+#: §5 gains (the printed form). Filter gains: §5 prints "tau1 = tau2 = 1, tau2 = 0.25"; hfvlab
+#: reads it as tau1 = iota1 = 1, tau2 = iota2 = 0.25, which makes Gamma_1 and Gamma_2 both
+#: critically damped (double pole at -0.5), see docs/paper-map.md.
+PAPER_GAINS = dict(
+    kappa_h1=5.5, kappa_h2=25.0, kappa_gamma1=2.5, kappa_gamma2=1.0,
+    kappa_alpha1=1.2, kappa_alpha2=0.75, kappa_Q1=10.0, kappa_Q2=1.2,
+    kappa_V1=5.0, kappa_V2=10.0,
+    p=5.0 / 3.0, q=3.0 / 5.0, nu=0.05, eps=0.1,
+    c1_gamma=0.75, c1_alpha=0.75, c1_Q=0.75, c2=1.0, ell=0.5,
+    c_x=0.6, sigma_x=0.5, sigma_u=0.5,
+    tau1=1.0, tau2=0.25, iota1=1.0, iota2=0.25, p1=1.1, q1=0.9,
+    xi0=1.0, vartheta0=0.0,
+)  # fmt: skip
+
+SWITCHES = (
+    "exact_inversion",
+    "weighted_cross_terms",
+    "leak_to_nominal",
+    "smooth_compensator",
+    "virtual_limits",
+)
+
+#: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
+WORKING_GAINS = dict()
+
+#: Further options of the working form.
+WORKING_OPTIONS = dict(
+    eps_chi=0.01,  # boundary width of the smoothed sgn in (9)
+    limit_gamma_deg=3.0,  # |gamma_cmd - 0| limit
+    limit_alpha_deg=3.0,  # |alpha_cmd - alpha_trim| limit
+    limit_Q_deg_s=5.0,  # |Q_cmd| limit
+)
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class PFCCParams:
+    nominal: VehicleParams
+    k1: jnp.ndarray  # kappa_{x,1}, order V, h, gamma, alpha, Q
+    k2: jnp.ndarray  # kappa_{x,2}
+    p: float
+    q: float
+    nu: float
+    eps: float
+    l: jnp.ndarray  # switching coefficients
+    c1: jnp.ndarray  # (3,) compensator gains
+    c2: jnp.ndarray
+    ell: jnp.ndarray
+    rho_x: float
+    sigma_x: float
+    rho_u: float
+    sigma_u: float
+    filt: FilterGains
+    w_h: float  # Lyapunov weight of the altitude BLF in the cross term
+    leak_target: float  # 0 (printed) or 1 (working)
+    exact: float  # 1.0: exact inversion; 0.0: printed sg form
+    eps_chi: float  # <= 0: printed sgn
+    limits: jnp.ndarray  # (3,) virtual command limits [rad, rad, rad/s]; inf: none
+    alpha_trim: float
+    zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
+
+
+class PFCC(AbstractController):
+    name = "pfcc"
+    uses_barrier = True
+    state_names = (
+        "gamma_d", "gamma_d_dot", "alpha_d", "alpha_d_dot", "Q_d", "Q_d_dot",
+        "chi_gamma", "chi_alpha", "chi_Q", "xi_delta", "xi_Phi",
+        "vartheta_V", "vartheta_h", "vartheta_gamma", "vartheta_alpha", "vartheta_Q",
+    )  # fmt: skip
+    diagnostic_names = ("gamma_cmd", "alpha_cmd", "Q_cmd", "Z_V", "Z_h", "Z_gamma", "Z_alpha",
+                        "Z_Q")  # fmt: skip
+
+    def default_params(self) -> dict:
+        out = {"form": "working"}
+        out.update(PAPER_GAINS)
+        out.update({s: True for s in SWITCHES})
+        out.update(WORKING_OPTIONS)
+        return out
+
+    def resolve_params(self, given):
+        given = dict(given or {})
+        form = given.get("form", "working")
+        if form not in ("printed", "working"):
+            raise ControllerError(f"form must be 'printed' or 'working' (got {form!r})")
+        out = super().resolve_params(given)
+        if form == "printed":
+            # the printed form: every switch off and the §5 gains, whatever else was given
+            for s in SWITCHES:
+                out[s] = False
+            for k, v in PAPER_GAINS.items():
+                out[k] = given.get(k, v)
+        else:
+            for k, v in WORKING_GAINS.items():
+                out[k] = given.get(k, v)
+        return out
+
+    def init(self, ctx, prm: dict):
+        p = ctx.nominal
+        c_x = prm["c_x"]
+        if not c_x > 0.5:
+            raise ControllerError(f"c_x must exceed 1/2 (got {c_x})")
+        rho = 2 * c_x / (2 * c_x - 1)  # rho_x = 2c_x / (2c_x - 1) (below (15)); = 6 for 0.6
+        d = math.radians
+        limits = (
+            jnp.array(
+                [d(prm["limit_gamma_deg"]), d(prm["limit_alpha_deg"]), d(prm["limit_Q_deg_s"])]
+            )  # fmt: skip
+            if prm["virtual_limits"]
+            else jnp.full(3, jnp.inf)
+        )
+        V0 = float(ctx.x0[0])
+        cp = PFCCParams(
+            nominal=p,
+            k1=jnp.array([prm["kappa_V1"], prm["kappa_h1"], prm["kappa_gamma1"],
+                          prm["kappa_alpha1"], prm["kappa_Q1"]]),
+            k2=jnp.array([prm["kappa_V2"], prm["kappa_h2"], prm["kappa_gamma2"],
+                          prm["kappa_alpha2"], prm["kappa_Q2"]]),
+            p=prm["p"], q=prm["q"], nu=prm["nu"], eps=prm["eps"],
+            l=jnp.asarray(switching_coefficients(prm["q"], 2)),
+            c1=jnp.array([prm["c1_gamma"], prm["c1_alpha"], prm["c1_Q"]]), c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
+            rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho, sigma_u=prm["sigma_u"],
+            filt=FilterGains(prm["tau1"], prm["tau2"], prm["iota1"], prm["iota2"], prm["p1"],
+                             prm["q1"]),
+            w_h=1.0 / V0**2 if prm["weighted_cross_terms"] else 1.0,
+            leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
+            exact=1.0 if prm["exact_inversion"] else 0.0,
+            eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
+            limits=limits, alpha_trim=float(ctx.trim0.alpha),
+            zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
+        )  # fmt: skip
+        x0 = jnp.asarray(ctx.x0)
+        c0 = jnp.array([x0[2], 0.0, x0[3], 0.0, x0[4], 0.0, 0.0, 0.0, 0.0,
+                        prm["xi0"], prm["xi0"]] + [prm["vartheta0"]] * 5)  # fmt: skip
+        # The paper gives no initial filter state. The command filters start at the virtual
+        # commands at t = 0 (evaluated outer to inner, each with the filter above it already
+        # set), with zero derivative estimates: a filter started elsewhere steps at t = 0,
+        # and its derivative estimate, divided by the small zeta_gamma^T g_gamma, kicks alpha.
+        from hfvlab.control.base import Signals
+
+        sig = Signals(jnp.asarray(0.0), x0, ctx.trim0.inputs[0], ctx.trim0.inputs[1],
+                      ctx.ref0, ctx.env0)  # fmt: skip
+        for k, name in enumerate(("gamma_cmd", "alpha_cmd", "Q_cmd")):
+            d = self.compute(sig, c0, cp).diagnostics
+            c0 = c0.at[2 * k].set(d[name])
+        return cp, c0
+
+    def compute(self, sig: Signals, c, cp: PFCCParams) -> ControlOutput:
+        x, r, env = sig.x, sig.ref, sig.env
+        nom = cp.nominal
+        V, h, gamma, alpha, Q = x[0], x[1], x[2], x[3], x[4]
+        gd, gd_dot, ad, ad_dot, Qd, Qd_dot = c[0], c[1], c[2], c[3], c[4], c[5]
+        chi = c[6:9]
+        xi_d, xi_P = c[9], c[10]
+        th = c[11:16]  # vartheta_hat, order V, h, gamma, alpha, Q
+
+        z = jnp.stack([V - r.V, h - r.h, gamma - gd, alpha - ad, Q - Qd])
+        s = jnp.stack([z[0], z[1] - chi[0], z[2] - chi[1], z[3] - chi[2], z[4]])
+        blf = asymmetric_blf(s, env.k_L, env.k_H, env.k_L_dot, env.k_H_dot)
+        Z, phi, vs, beta = blf.Z, blf.phi, blf.varsigma, blf.beta
+        eps = cp.eps
+
+        def fb(i):
+            """kappa_1 [Z]^p + kappa_2 psi(Z) + vartheta_hat phi sg(Z phi | eps) + varsigma."""
+            return (cp.k1[i] * signed_power(Z[i], cp.p)
+                    + cp.k2[i] * switching_term(Z[i], cp.q, cp.nu, cp.l)
+                    + th[i] * phi[i] * sg(Z[i] * phi[i], eps) + vs[i])  # fmt: skip
+
+        def law(c_, gain, Z_i, xi=1.0):
+            """(13): -xi c sg(Z xi c | eps) / (phi g) printed, -xi c / (phi g) exact."""
+            printed = -xi * c_ * sg(Z_i * xi * c_, eps)
+            return (cp.exact * (-xi * c_) + (1.0 - cp.exact) * printed) / gain
+
+        rv = velocity_regressors(nom, x, sig.delta_e)
+        rg = gamma_regressors(nom, x)
+        ra = alpha_regressors(nom, x)
+        rq = pitch_regressors(nom, x, sig.Phi)
+        gg = rg.zeta @ rg.g  # zeta_gamma^T g_gamma [1/s]
+        ga = ra.zeta @ ra.g  # zeta_alpha^T g_alpha = 1
+        gq = rq.zeta @ rq.g  # zeta_Q^T g_Q [1/s^2]
+        gv = rv.zeta @ rv.g  # zeta_V^T g_V [ft/s^2]
+
+        comp = lambda k: cp.c1[k] * chi[k] + cp.c2[k] * chi[k] ** 3
+        # altitude -> gamma_cmd
+        gamma_c = fb(1) + phi[1] * comp(0) - phi[1] * r.h_dot
+        gamma_cmd = law(gamma_c, phi[1] * V, Z[1])
+        # gamma -> alpha_cmd
+        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_dot + phi[2] * (rg.zeta @ rg.f)
+                   + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
+        alpha_cmd = law(alpha_c, phi[2] * gg, Z[2])
+        # alpha -> Q_cmd
+        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_dot + phi[3] * (ra.zeta @ ra.f)
+               + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
+        Q_cmd = law(Q_c, phi[3] * ga, Z[3])
+        # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
+        u_Q = (fb(4) + phi[4] * (rq.zeta @ rq.f) - phi[4] * Qd_dot
+               + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
+        delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
+        # velocity -> Phi_cmd
+        u_V = fb(0) + phi[0] * (rv.zeta @ rv.f) - phi[0] * r.V_dot
+        Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
+
+        # virtual command limits (about trim for alpha) before the command filters
+        lim = cp.limits
+        gamma_in = jnp.clip(gamma_cmd, -lim[0], lim[0])
+        alpha_in = cp.alpha_trim + jnp.clip(alpha_cmd - cp.alpha_trim, -lim[1], lim[1])
+        Q_in = jnp.clip(Q_cmd, -lim[2], lim[2])
+        f_g = fixed_time_filter(c[0:2], gamma_in, cp.filt)
+        f_a = fixed_time_filter(c[2:4], alpha_in, cp.filt)
+        f_q = fixed_time_filter(c[4:6], Q_in, cp.filt)
+        # (9): the gaps are x_d - x_cmd with the unlimited x_cmd, so the limits are absorbed
+        gaps = jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd])
+        chi_dot = _chi_dot(chi, cp, gaps, jnp.stack([V, gg, ga]))
+
+        # (14) adaptation; leakage towards leak_target (0 printed, 1 working) for xi_hat
+        xi_d_dot = cp.rho_u * Z[4] * u_Q - cp.rho_u * cp.sigma_u * (xi_d - cp.leak_target)
+        xi_P_dot = cp.rho_u * Z[0] * u_V - cp.rho_u * cp.sigma_u * (xi_P - cp.leak_target)
+        th_dot = cp.rho_x * Z * phi * sg(Z * phi, eps) - cp.rho_x * cp.sigma_x * th
+
+        c_dot = jnp.concatenate([f_g, f_a, f_q, chi_dot, jnp.stack([xi_d_dot, xi_P_dot]),
+                                 th_dot])  # fmt: skip
+        # both elevators receive the same command (13); delta_e = zeta_sum * delta when healthy
+        delta_each = delta_cmd / cp.zeta_sum
+        cmds = jnp.stack([delta_each, delta_each, Phi_cmd])
+        diag = {
+            "gamma_cmd": gamma_cmd,
+            "alpha_cmd": alpha_cmd,
+            "Q_cmd": Q_cmd,
+            "Z_V": Z[0],
+            "Z_h": Z[1],
+            "Z_gamma": Z[2],
+            "Z_alpha": Z[3],
+            "Z_Q": Z[4],
+        }
+        return ControlOutput(cmds, c_dot, z, s, diag)
+
+
+def _chi_dot(chi, cp: PFCCParams, gaps, input_gains):
+    """(9) with the printed sgn, or sg(.|eps_chi) when smooth_compensator is on."""
+    smooth = compensating_dynamics(chi, (cp.c1, cp.c2, cp.ell), gaps, input_gains,
+                                   sign_eps=jnp.maximum(cp.eps_chi, 1e-12))  # fmt: skip
+    printed = compensating_dynamics(chi, (cp.c1, cp.c2, cp.ell), gaps, input_gains, None)
+    return jnp.where(cp.eps_chi > 0, smooth, printed)

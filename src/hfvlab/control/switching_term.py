@@ -1,0 +1,41 @@
+"""The singularity-free switching term psi of eq. (15).
+
+psi(Z) = [Z]^q                                   for |Z| >= nu,
+psi(Z) = sum_{i = 1, 3, ..., 2n-1} l_i Z^i nu^(q-i)  otherwise,
+
+with the l_i solved from the matrix equation below (15) so that psi and its first n-1
+derivatives are continuous at |Z| = nu: row j (j = 0..n-1) of the matrix holds the j-th
+derivative of Z^i at Z = nu divided by nu^(i-j), i.e. the falling factorial
+i (i-1) ... (i-j+1), and k_j = q (q-1) ... (q-j+1). For q = 3/5, n = 2: l1 = 6/5,
+l3 = -1/5 (the values of §5).
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+
+from hfvlab.control.signed_power import signed_power
+
+
+def falling_factorial(x: float, j: int) -> float:
+    out = 1.0
+    for m in range(j):
+        out *= x - m
+    return out
+
+
+def switching_coefficients(q: float, n: int = 2) -> np.ndarray:
+    """l_1, l_3, ..., l_{2n-1} of eq. (15)."""
+    powers = [2 * m + 1 for m in range(n)]
+    M = np.array([[falling_factorial(i, j) for i in powers] for j in range(n)])
+    k = np.array([falling_factorial(q, j) for j in range(n)])
+    return np.linalg.solve(M, k)
+
+
+def switching_term(Z, q, nu, l):
+    """psi(Z) of eq. (15); ``l`` from :func:`switching_coefficients`."""
+    l = jnp.asarray(l)
+    powers = 2 * jnp.arange(l.shape[0]) + 1
+    inner = jnp.sum(l * Z**powers * nu ** (q - powers))
+    return jnp.where(jnp.abs(Z) >= nu, signed_power(Z, q), inner)
