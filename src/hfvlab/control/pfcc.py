@@ -84,6 +84,7 @@ WORKING_GAINS = dict()
 
 #: Further options of the working form.
 WORKING_OPTIONS = dict(
+    consistent_derivative=False,  # use dx1/dt of the filter as x_d_dot instead of x2
     eps_chi=0.01,  # boundary width of the smoothed sgn in (9)
     limit_gamma_deg=3.0,  # |gamma_cmd - 0| limit
     limit_alpha_deg=3.0,  # |alpha_cmd - alpha_trim| limit
@@ -115,6 +116,7 @@ class PFCCParams:
     exact: float  # 1.0: exact inversion; 0.0: printed sg form
     eps_chi: float  # <= 0: printed sgn
     limits: jnp.ndarray  # (3,) virtual command limits [rad, rad, rad/s]; inf: none
+    consistent: float  # 1.0: x_d_dot = dx1/dt of the filter; 0.0: the estimate x2 (printed)
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
 
@@ -185,7 +187,8 @@ class PFCC(AbstractController):
             leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
             exact=1.0 if prm["exact_inversion"] else 0.0,
             eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
-            limits=limits, alpha_trim=float(ctx.trim0.alpha),
+            limits=limits, consistent=1.0 if prm["consistent_derivative"] else 0.0,
+            alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
         )  # fmt: skip
         x0 = jnp.asarray(ctx.x0)
@@ -209,6 +212,7 @@ class PFCC(AbstractController):
         nom = cp.nominal
         V, h, gamma, alpha, Q = x[0], x[1], x[2], x[3], x[4]
         gd, gd_dot, ad, ad_dot, Qd, Qd_dot = c[0], c[1], c[2], c[3], c[4], c[5]
+
         chi = c[6:9]
         xi_d, xi_P = c[9], c[10]
         th = c[11:16]  # vartheta_hat, order V, h, gamma, alpha, Q
@@ -240,33 +244,38 @@ class PFCC(AbstractController):
         gv = rv.zeta @ rv.g  # zeta_V^T g_V [ft/s^2]
 
         comp = lambda k: cp.c1[k] * chi[k] + cp.c2[k] * chi[k] ** 3
+        lim = cp.limits
+
+        def filtered(state, cmd, lo_hi_center, k, printed_rate):
+            """Filter derivative (8) for the (optionally limited) command, and the rate used
+            as x_d_dot: the estimate x2 (printed) or dx1/dt (consistent_derivative)."""
+            x_in = lo_hi_center + jnp.clip(cmd - lo_hi_center, -lim[k], lim[k])
+            d = fixed_time_filter(state, x_in, cp.filt)
+            rate = cp.consistent * d[0] + (1.0 - cp.consistent) * printed_rate
+            return d, rate
+
         # altitude -> gamma_cmd
         gamma_c = fb(1) + phi[1] * comp(0) - phi[1] * r.h_dot
         gamma_cmd = law(gamma_c, phi[1] * V, Z[1])
+        f_g, gd_rate = filtered(c[0:2], gamma_cmd, 0.0, 0, gd_dot)
         # gamma -> alpha_cmd
-        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_dot + phi[2] * (rg.zeta @ rg.f)
+        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_rate + phi[2] * (rg.zeta @ rg.f)
                    + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
         alpha_cmd = law(alpha_c, phi[2] * gg, Z[2])
+        f_a, ad_rate = filtered(c[2:4], alpha_cmd, cp.alpha_trim, 1, ad_dot)
         # alpha -> Q_cmd
-        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_dot + phi[3] * (ra.zeta @ ra.f)
+        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_rate + phi[3] * (ra.zeta @ ra.f)
                + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
         Q_cmd = law(Q_c, phi[3] * ga, Z[3])
+        f_q, Qd_rate = filtered(c[4:6], Q_cmd, 0.0, 2, Qd_dot)
         # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
-        u_Q = (fb(4) + phi[4] * (rq.zeta @ rq.f) - phi[4] * Qd_dot
+        u_Q = (fb(4) + phi[4] * (rq.zeta @ rq.f) - phi[4] * Qd_rate
                + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
         delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
         # velocity -> Phi_cmd
         u_V = fb(0) + phi[0] * (rv.zeta @ rv.f) - phi[0] * r.V_dot
         Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
 
-        # virtual command limits (about trim for alpha) before the command filters
-        lim = cp.limits
-        gamma_in = jnp.clip(gamma_cmd, -lim[0], lim[0])
-        alpha_in = cp.alpha_trim + jnp.clip(alpha_cmd - cp.alpha_trim, -lim[1], lim[1])
-        Q_in = jnp.clip(Q_cmd, -lim[2], lim[2])
-        f_g = fixed_time_filter(c[0:2], gamma_in, cp.filt)
-        f_a = fixed_time_filter(c[2:4], alpha_in, cp.filt)
-        f_q = fixed_time_filter(c[4:6], Q_in, cp.filt)
         # (9): the gaps are x_d - x_cmd with the unlimited x_cmd, so the limits are absorbed
         gaps = jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd])
         chi_dot = _chi_dot(chi, cp, gaps, jnp.stack([V, gg, ga]))

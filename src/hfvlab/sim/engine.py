@@ -206,7 +206,10 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
         def block(carry, _):
             z, held, out_h, n = carry[0], carry[1], carry[2], carry[3]
             t = n * dt
-            out = out_h if sampled else _evaluate_controller(ctrl, setup, t, z, held)
+            out = _evaluate_controller(ctrl, setup, t, z, held)
+            if sampled:  # the output in force during the step that starts at t
+                take = (n % cfg.control_every) == 0
+                out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), out, out_h)
             _, pos, dist = _closed_loop(setup, t, z, out)
             rec = _record(setup, t, z, out, pos, dist)
             carry, _ = jax.lax.scan(step, carry, None, length=cfg.log_every)

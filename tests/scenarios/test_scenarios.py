@@ -1,0 +1,122 @@
+"""Scenario files: validation, overrides, one-line errors, and `hfvlab run`."""
+
+import tomllib
+from pathlib import Path
+
+import pytest
+import xarray as xr
+from typer.testing import CliRunner
+
+from hfvlab.cli import app
+from hfvlab.scenarios.load import (
+    ScenarioError,
+    apply_override,
+    load_scenario,
+    scenario_to_toml,
+    validate,
+)
+from hfvlab.scenarios.schema import Scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+LQR = """
+vehicle = "parker2007"
+duration = 1.0
+controller = "lqr"
+[disturbances.gauss_markov]
+enabled = false
+[disturbances.sinusoid]
+enabled = false
+[envelopes]
+enforce = []
+"""
+
+BAD = [
+    ("durration = 3\n", "durration", "unknown key"),
+    ('duration = "long"\n', "duration", "valid number"),
+    ("[faults.elevator1]\nt_begin = 1\nsigma = 1.5\n", "faults.elevator1.0.sigma", "less than"),
+    ("[actuators]\nPhi_min = 1.5\n", "actuators.Phi_min", "inverted"),
+    ("duration = -5\n", "duration", "greater than 0"),
+    ("duration = 10\ndt = 0.003\n", "dt", "does not divide"),
+    (
+        "[faults.elevator1]\nt_begin = 10\nsigma = 0\nbias_deg = 1\n"
+        "[faults.elevator2]\nt_begin = 20\nsigma = 0\nbias_deg = 2\n",
+        "faults",
+        "Remark 1",
+    ),
+    ("[initial]\nV = 7750.0\n", "initial.V", "outside the envelope"),
+]
+
+
+@pytest.mark.parametrize("text,field,words", BAD)
+def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, text, field, words):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["run", str(f), "--out", str(out), "--controller", "lqr"])
+    assert r.exit_code == 2, r.output
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.output
+    assert str(f) in lines[0] and field in lines[0] and words in lines[0], lines[0]
+    assert "Traceback" not in r.output
+    assert not out.exists()
+
+
+def test_paper_scenario_validates_and_round_trips():
+    sc = load_scenario(ROOT / "scenarios" / "paper.toml")
+    # §5 numbers
+    assert sc.faults.elevator1[0].sigma == 0.6 and sc.faults.elevator1[0].bias_deg == -2.0
+    assert sc.faults.Phi[0].sigma == 0.8 and sc.faults.Phi[0].bias == 0.1
+    assert sc.envelopes.h.upper.a == 0.2 and sc.envelopes.h.upper.c == 0.1
+    assert sc.disturbances.gauss_markov.gain == {"V": 0.01, "h": 0.01, "gamma": 1.0,
+                                                 "alpha": 1.0, "Q": 1.0}  # fmt: skip
+    again = validate(tomllib.loads(scenario_to_toml(sc)), "round-trip")
+    assert again == sc
+
+
+def test_dotted_overrides():
+    doc = tomllib.loads("[faults.elevator1]\nt_begin = 100\nsigma = 0.6\nbias_deg = -2\n")
+    apply_override(doc, "faults.elevator1.sigma", 0.5)
+    apply_override(doc, "duration", 20.0)
+    apply_override(doc, "gains.pfcc.kappa_h1", 6.0)
+    sc = validate(doc, "x")
+    assert sc.faults.elevator1[0].sigma == 0.5 and sc.duration == 20.0
+    assert sc.params_for("pfcc") == {"kappa_h1": 6.0}
+    apply_override(doc, "faults.elevator1.0.t_begin", 50.0)
+    assert validate(doc, "x").faults.elevator1[0].t_begin == 50.0
+
+
+def test_unknown_controller_gain_refused(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(LQR + "[gains.lqr]\nnot_a_gain = 1\n")
+    r = CliRunner().invoke(app, ["run", str(f), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "not_a_gain" in r.output
+
+
+def test_run_writes_dataset(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(LQR)
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["run", str(f), "--out", str(out), "--set", "duration=0.5"])
+    assert r.exit_code == 0, r.output
+    assert "status: ok" in r.output and "IAE" in r.output
+    ds = xr.open_dataset(out / "lqr.nc")
+    for v in ["V", "h", "gamma", "alpha", "Q", "eta1", "eta2", "V_ref", "h_ref", "Phi_cmd",
+              "Phi", "delta_e_cmd", "delta_e", "z_V", "s_h", "env_lower_h", "env_upper_Q",
+              "fault_sigma_elevator1", "dist_V"]:  # fmt: skip
+        assert v in ds, v
+    assert ds.attrs["status"] == "ok"
+    assert float(ds.t[-1]) == pytest.approx(0.5)
+    # the stored scenario is the resolved one, with the override applied
+    stored = Scenario.model_validate(tomllib.loads(ds.attrs["scenario_toml"]))
+    assert stored.duration == 0.5
+    # the upper envelope is k_H(t) = a exp(-b t) + c of the defaults (§5)
+    import numpy as np
+
+    t = ds.t.values
+    np.testing.assert_allclose(ds.env_upper_h.values, 0.2 * np.exp(-0.08 * t) + 0.1, rtol=1e-12)
+    assert not list(out.glob(".*tmp"))
+
+
+def test_missing_file_is_one_line():
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario("does/not/exist.toml")

@@ -1,0 +1,150 @@
+"""The engine: determinism, transforms, convergence order, reference solution, failures."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hfvlab.scenarios.build import build
+from hfvlab.scenarios.schema import Scenario
+from hfvlab.sim.engine import (
+    SimConfig,
+    closed_loop_rhs,
+    simulate,
+    simulate_batch,
+    stack_setups,
+)
+from hfvlab.sim.rk4 import rk4_step
+from hfvlab.sim.solution import status_of
+
+QUIET = {"gauss_markov": {"enabled": False}, "sinusoid": {"enabled": False}}
+
+
+def _lqr(duration, **kw):
+    doc = {"duration": duration, "controller": "lqr", "envelopes": {"enforce": []},
+           "disturbances": QUIET}  # fmt: skip
+    doc.update(kw)
+    return build(Scenario.model_validate(doc))
+
+
+def test_same_seed_same_run_with_disturbances():
+    doc = {"duration": 2.0, "controller": "lqr", "seed": 7, "envelopes": {"enforce": []},
+           "disturbances": {"gauss_markov": {"scale": {"gamma": 1e-3, "alpha": 1e-3, "Q": 1e-3}}}}
+    b1 = build(Scenario.model_validate(doc))
+    b2 = build(Scenario.model_validate(doc))
+    r1, _ = simulate(b1.controller, b1.config, b1.setup)
+    r2, _ = simulate(b2.controller, b2.config, b2.setup)
+    assert np.array_equal(np.asarray(r1["x"]), np.asarray(r2["x"]))
+    assert np.array_equal(np.asarray(r1["dist"]), np.asarray(r2["dist"]))
+    # a different seed gives a different noise realisation
+    doc["seed"] = 8
+    b3 = build(Scenario.model_validate(doc))
+    r3, _ = simulate(b3.controller, b3.config, b3.setup)
+    assert not np.array_equal(np.asarray(r1["dist"]), np.asarray(r3["dist"]))
+
+
+def test_plain_jit_and_vmap_agree():
+    b = _lqr(0.05, log_interval=0.01)
+    from hfvlab.sim.engine import _make_run
+
+    run = _make_run(b.controller, b.config)
+    with jax.disable_jit():
+        plain, _ = run(b.setup)
+    jitted, _ = simulate(b.controller, b.config, b.setup)
+    batched, _ = simulate_batch(b.controller, b.config, stack_setups([b.setup, b.setup]))
+    x_plain = np.asarray(plain["x"])
+    np.testing.assert_allclose(np.asarray(jitted["x"]), x_plain, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(np.asarray(batched["x"])[1], x_plain, rtol=1e-13, atol=0)
+
+
+def test_rk4_fourth_order_on_smooth_problem():
+    """x' = x cos t has x(t) = exp(sin t) for x(0) = 1: the slope of log(error) against
+    log(dt) must be 4 (classical RK4)."""
+    f = lambda t, x: x * jnp.cos(t)
+    exact = np.exp(np.sin(5.0))
+    errs, dts = [], [0.1, 0.05, 0.025, 0.0125]
+    for dt in dts:
+        x = jnp.asarray(1.0)
+        for n in range(int(round(5.0 / dt))):
+            x = rk4_step(f, n * dt, x, dt)
+        errs.append(abs(float(x) - exact))
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert 3.8 < slope < 4.2
+
+
+def test_engine_converges_at_fourth_order_closed_loop():
+    """The whole closed loop (LQR, no limits active, no noise) converges at order 4 in dt,
+    against a run at dt = 0.5 ms (steps coarse enough to stay above round-off)."""
+    finals = {}
+    for dt in (0.016, 0.008, 0.004, 0.002, 0.0005):
+        b = _lqr(0.8, dt=dt, log_interval=0.8)
+        r, _ = simulate(b.controller, b.config, b.setup)
+        finals[dt] = np.asarray(r["x"])[-1, :5]
+    ref = finals[0.0005]
+    dts = [0.016, 0.008, 0.004, 0.002]
+    errs = [np.max(np.abs((finals[d] - ref) / np.array([1, 1, 1e-3, 1e-3, 1e-3]))) for d in dts]
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert 3.5 < slope < 4.5, (errs, slope)
+
+
+def test_agrees_with_solve_ivp_dop853():
+    """10 s closed-loop LQR run against scipy's DOP853 at rtol 1e-10 on the same RHS."""
+    b = _lqr(10.0, log_interval=1.0)
+    recs, st = simulate(b.controller, b.config, b.setup)
+    assert status_of(st)["status"] == "ok"
+    f = jax.jit(closed_loop_rhs(b.controller, b.setup, b.setup.u_held0))
+    z0 = np.concatenate([np.asarray(b.setup.x0), np.zeros(10), np.asarray(b.setup.c0)])
+    sol = solve_ivp(lambda t, z: np.asarray(f(t, z)), (0.0, 10.0), z0, method="DOP853",
+                    rtol=1e-10, atol=1e-12, t_eval=np.arange(0.0, 10.01, 1.0))  # fmt: skip
+    x = np.asarray(recs["x"])
+    scale = np.array([1.0, 1.0, 1e-4, 1e-4, 1e-4])
+    err = np.abs(x[:, :5] - sol.y[:5].T) / scale
+    assert np.max(err) < 1e-3, np.max(err, axis=0)
+
+
+def test_divergence_is_a_status_and_batch_members_are_independent():
+    good = _lqr(5.0)
+    bad_doc = {"duration": 5.0, "controller": "lqr", "envelopes": {"enforce": []},
+               "disturbances": {"sinusoid": {"enabled": False},
+                                "gauss_markov": {"scale": {"alpha": 50.0}}}}  # fmt: skip
+    bad = build(Scenario.model_validate(bad_doc))
+    r, st = simulate(bad.controller, bad.config, bad.setup)
+    s = status_of(st)
+    assert s["status"] == "diverged" and 0.0 < s["diverged_time"] < 5.0
+    x = np.asarray(r["x"])
+    assert np.all(np.isfinite(x))  # frozen at the last good state, no NaN
+    batch = stack_setups([good.setup, bad.setup])
+    rb, sb = simulate_batch(good.controller, good.config, batch)
+    assert status_of(sb, 0)["status"] == "ok"
+    assert status_of(sb, 1)["status"] == "diverged"
+    r_good, _ = simulate(good.controller, good.config, good.setup)
+    # batched and single runs agree to round-off (XLA may fuse the batched arithmetic
+    # differently, so bitwise equality is not promised)
+    np.testing.assert_allclose(np.asarray(rb["x"])[0], np.asarray(r_good["x"]), rtol=1e-9,
+                               atol=1e-12)  # fmt: skip
+
+
+def test_constraint_violation_reports_state_and_time():
+    doc = {"duration": 3.0, "controller": "lqr", "disturbances": QUIET,
+           "envelopes": {"enforce": ["h"],
+                         "h": {"lower": {"a": 0.0, "b": 0.0, "c": 1.5},
+                               "upper": {"a": 0.0, "b": 0.0, "c": 0.01}}}}  # fmt: skip
+    b = build(Scenario.model_validate(doc))
+    _, st = simulate(b.controller, b.config, b.setup)
+    s = status_of(st)
+    assert s["status"] == "constraint_violated" and s["envelope_state"] == "h"
+    assert 0.0 < s["envelope_time"] < 3.0
+
+
+def test_sampled_data_mode_holds_commands():
+    b = _lqr(0.2, control_period=0.02, log_interval=0.001)
+    assert b.config.control_every == 20
+    r, _ = simulate(b.controller, b.config, b.setup)
+    cmd = np.asarray(r["commands"])[:, 2]
+    # within one control period (records 1..19 after a sample) the command is constant
+    assert np.all(cmd[1:20] == cmd[1]) and cmd[20] != cmd[19]
+
+
+def test_config_is_static():
+    assert hash(SimConfig()) == hash(SimConfig())
