@@ -62,12 +62,16 @@ def main() -> None:
     jax.block_until_ready(recs)
     run = time.perf_counter() - t0
     base = python_baseline(b, a.baseline_seconds, sc.dt) * a.seconds / a.baseline_seconds
-    print(f"controller: {a.controller}, {a.seconds:g} s simulated at dt = {sc.dt * 1e3:g} ms "
-          f"({int(round(a.seconds / sc.dt))} RK4 steps), cores: {os.cpu_count()}")
+    print(
+        f"controller: {a.controller}, {a.seconds:g} s simulated at dt = {sc.dt * 1e3:g} ms "
+        f"({int(round(a.seconds / sc.dt))} RK4 steps), cores: {os.cpu_count()}"
+    )
     print(f"engine compile time:            {first - run:8.2f} s")
     print(f"engine wall time (compiled):    {run:8.2f} s")
-    print(f"python RK4 + numpy oracle plant:{base:8.2f} s (plant only, scaled from "
-          f"{a.baseline_seconds:g} s)")
+    print(
+        f"python RK4 + numpy oracle plant:{base:8.2f} s (plant only, scaled from "
+        f"{a.baseline_seconds:g} s)"
+    )
     print(f"speed-up:                       {base / run:8.1f} x")
     print(f"status of the engine run: {int(np.asarray(st['status']))} (0 = ok)")
 

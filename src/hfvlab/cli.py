@@ -174,6 +174,122 @@ def run(
     typer.echo(f"wall time: {wall:.2f} s (compile included); written {path}")
 
 
+@app.command("fixed-time")
+def fixed_time(
+    out: Annotated[str, typer.Option(help="output directory")] = "results/fixed_time",
+    decades_above: Annotated[int, typer.Option(help="largest error 10^N")] = 12,
+) -> None:
+    """The fixed-time filter (8) alone: settling time against initial error (Lemma 3)."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from hfvlab.analysis.fixed_time import filter_settling_times
+    from hfvlab.analysis.plots import plot_fixed_time
+    from hfvlab.control.fixed_time_filter import FilterGains
+    from hfvlab.control.pfcc import PAPER_GAINS as G
+
+    if decades_above < 3:
+        fail("--decades-above: must be at least 3 (the check spans 1e-3 to 1e3 at least)")
+    g = FilterGains(G["tau1"], G["tau2"], G["iota1"], G["iota2"], G["p1"], G["q1"])
+    e0 = np.logspace(-3, decades_above, 3 * (decades_above + 3) + 1)
+    r = filter_settling_times(g, e0, horizon=max(300.0, 3.0 * 101.5))
+    d = Path(out)
+    d.mkdir(parents=True, exist_ok=True)
+    rows = ["e0,settling_fixed_time_s,settling_linear_s,T1_max_s"]
+    rows += [f"{a:.6g},{b:.6g},{c:.6g},{r['T1_max']:.6g}"
+             for a, b, c in zip(r["e0"], r["fixed_time"], r["linear"], strict=True)]  # fmt: skip
+    _write_text_atomic(d / "fixed_time_filter.csv", "\n".join(rows) + "\n")
+    plot_fixed_time(r, d / "fixed_time_filter.png", g)
+    typer.echo(f"T1_max (Lemma 3) = {r['T1_max']:.3f} s; largest settling time "
+               f"{np.max(r['fixed_time']):.3f} s (fixed-time), {np.max(r['linear']):.3f} s "
+               f"(linear); written {d}/fixed_time_filter.png, .csv")  # fmt: skip
+
+
+@app.command()
+def bounds(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    overrides: Overrides = None,
+    mu0: Annotated[float, typer.Option(help="mu_0 of (25), in (0, 1)")] = 0.5,
+) -> None:
+    """Fixed-time bounds: T_1,max of Lemma 3 per filter, T_0,max of (26), T_2 of (29)."""
+    from hfvlab.analysis.fixed_time import controller_bounds
+    from hfvlab.control.base import ControllerError
+    from hfvlab.control.fixed_time_filter import FilterGains, settling_time_bound
+    from hfvlab.control.pfcc import PFCC
+
+    if not 0.0 < mu0 < 1.0:
+        fail(f"--mu0: must lie in (0, 1) (got {mu0})")
+    sc = _load(scenario, overrides)
+    try:
+        prm = PFCC().resolve_params(sc.params_for("pfcc"))
+    except ControllerError as e:
+        fail(f"{scenario}: gains.pfcc: {e}")
+    T1s = {}
+    for x in ("gamma", "alpha", "Q"):
+        w = prm[f"filter_speed_{x}"]
+        g = FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
+                        prm["iota2"] * w**2, prm["p1"], prm["q1"])  # fmt: skip
+        b = settling_time_bound(g)
+        T1s[x] = b["T1_max"]
+        typer.echo(f"filter {x:5s}: tau1 = {g.tau1:g}, tau2 = {g.tau2:g}, iota1 = {g.iota1:g}, "
+                   f"iota2 = {g.iota2:g}, p1 = {g.p1:g}, q1 = {g.q1:g}; Q1 = Q2 = I, "
+                   f"xi = lambda_min(P1) = {b['xi']:.4g}: "
+                   f"T1_max = {b['T1_max']:.4f} s")  # fmt: skip
+    cb = controller_bounds(prm, mu0=mu0, T1=max(T1s.values()))
+    typer.echo(
+        f"PFCC ({prm['form']} form): C_p = {cb['C_p']:.4g}, C_q = {cb['C_q']:.4g}, "
+        f"mu0 = {mu0:g}: T0_max (26) = {cb['T0_max']:.4f} s"
+    )
+    typer.echo(
+        f"compensators: varpi_1 = {cb['varpi_1']:.4g}, varpi_2 = {cb['varpi_2']:.4g}: "
+        f"T2 (29) = T1 + 1/varpi_1 + 2/varpi_2 = {cb['T2']:.4f} s"
+    )
+    typer.echo("the radius of (30) needs the unknown disturbance bounds of C_2 (24): not computed")
+
+
+@app.command()
+def ablation(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    out: Annotated[str, typer.Option(help="output directory")] = "results/ablation",
+    overrides: Overrides = None,
+) -> None:
+    """PFCC: the working form, each switch off alone, and the printed form (one batch)."""
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from hfvlab.analysis.ablation import run_ablation, to_markdown
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    with Console(stderr=True).status(f"PFCC ablation on {scenario} ({sc.duration:g} s)"):
+        try:
+            rows = run_ablation(sc, scenario)
+        except ScenarioError as e:
+            fail(str(e))
+    md = to_markdown(rows)
+    d = Path(out)
+    keys = ["variant", "status", "event", "min_margin", "iae_V", "iae_h", "t_end"]
+    csv = "\n".join([",".join(keys)] + [",".join(f"{r[k]}" for k in keys) for r in rows])
+    _write_text_atomic(d / "ablation.csv", csv + "\n")
+    _write_text_atomic(d / "ablation.md", md)
+    typer.echo(md)
+
+
+def _write_text_atomic(path, text: str) -> None:
+    import os
+    import tempfile
+    from pathlib import Path
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
 def main() -> None:  # pragma: no cover - console entry for python -m
     app()
 

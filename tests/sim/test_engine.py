@@ -3,7 +3,6 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 
 from hfvlab.scenarios.build import build
@@ -29,8 +28,13 @@ def _lqr(duration, **kw):
 
 
 def test_same_seed_same_run_with_disturbances():
-    doc = {"duration": 2.0, "controller": "lqr", "seed": 7, "envelopes": {"enforce": []},
-           "disturbances": {"gauss_markov": {"scale": {"gamma": 1e-3, "alpha": 1e-3, "Q": 1e-3}}}}
+    doc = {
+        "duration": 2.0,
+        "controller": "lqr",
+        "seed": 7,
+        "envelopes": {"enforce": []},
+        "disturbances": {"gauss_markov": {"scale": {"gamma": 1e-3, "alpha": 1e-3, "Q": 1e-3}}},
+    }
     b1 = build(Scenario.model_validate(doc))
     b2 = build(Scenario.model_validate(doc))
     r1, _ = simulate(b1.controller, b1.config, b1.setup)

@@ -54,6 +54,10 @@ class Signals(NamedTuple):
     delta_e: jnp.ndarray
     ref: Reference
     env: EnvelopeValues
+    #: optional: commands (3,) -> (Phi, delta_e) actual positions at time t, i.e. a
+    #: position sensor without delay; a controller may use it to resolve its own algebraic
+    #: loop through the actuators within one evaluation (None where unavailable)
+    actuate: Any = None
 
 
 class ControlOutput(NamedTuple):

@@ -78,7 +78,7 @@ class LQR(AbstractController):
         zV = x[0] - r.V
         zh = x[1] - r.h
         e = jnp.stack([zV, zh, x[2] - cp.x_trim[2], x[3] - cp.x_trim[3], x[4], state[0], state[1]])
-        u = cp.u_trim - cp.K @ e
+        u = cp.u_trim - (cp.K * e).sum(axis=-1)
         z = jnp.stack([zV, zh, x[2], x[3] - cp.x_trim[3], x[4]])
         cmds = jnp.stack([u[1], u[1], u[0]])
         return ControlOutput(cmds, jnp.stack([zV, zh]), z, z,

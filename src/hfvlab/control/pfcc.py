@@ -8,9 +8,10 @@ Two forms, chosen with the parameter ``form``:
     the leakage -rho sigma xi_hat towards 0, and the cross terms as printed.
 
 ``working`` (default)
-    The printed laws with the smallest set of changes found to keep every envelope on the
-    paper scenario (docs/pfcc-diagnosis.md gives the evidence). Each change is a switch that
-    can be turned off alone (``--set gains.pfcc.SWITCH=false``):
+    The printed laws with a small set of documented changes, each a switch that can be
+    turned off alone (``--set gains.pfcc.SWITCH=false``). docs/pfcc-diagnosis.md gives the
+    evidence for each, and states plainly how far the working form gets: on this model it
+    does NOT yet keep every envelope over the whole paper scenario.
 
     - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
       form is zero at Z = 0, so the trim inputs could only come from standing errors; the
@@ -22,13 +23,18 @@ Two forms, chosen with the parameter ``form``:
     - ``leak_to_nominal``: the leakage of the fault estimates pulls xi_hat towards its
       healthy value 1 instead of 0 (sigma (xi_hat - 1)); towards 0 it halves the elevator
       command within a fraction of a second.
-    - ``smooth_compensator``: sgn(chi) in (9) replaced by sg(chi | eps_chi); with ell = 0.5 the
-      discontinuous term makes chi chatter at every step of a fixed-step integrator.
-    - ``virtual_limits``: the virtual commands are limited in magnitude about their trim
-      values before the command filters (command-filtered backstepping's magnitude limits),
-      with the compensators absorbing the difference.
-    - gains: ``kappa_*`` and the command-filter gains differ from §5 where the diagnosis
-      shows the loops were ordered against the bandwidth hierarchy; each is a parameter.
+    - ``normalized_adaptation``: the fault-estimate gradient Z u of (14) divided by u^2; the
+      printed rho Z u gives the loop Z -> xi_hat -> u -> Z a frequency |u| sqrt(rho), about
+      50 rad/s in the thrust loop, where u_V carries the whole drag feedforward.
+    - ``zero_delay_feedback``: f_V needs delta_e and f_Q needs Phi, which the same laws
+      command; one fixed-point pass through the actuators replaces positions measured one
+      integration step earlier, a delay that destabilised the thrust-pitch coupling.
+    - gains (``WORKING_GAINS``): the loops reordered into a bandwidth hierarchy (Q fastest,
+      h slowest) and the command filters made faster than the loops they feed.
+
+    Options off in both forms: ``smooth_compensator`` (sgn in (9) -> sg(.|eps_chi)) and
+    ``virtual_limits`` (magnitude limits before the filters); the ablation showed neither
+    helps here.
 
 Controller state (16): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
 Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi] and
@@ -43,6 +49,7 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
+from hfvlab._small import small_dot as _dot
 from hfvlab.control.asymmetric_blf import asymmetric_blf
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
@@ -68,22 +75,41 @@ PAPER_GAINS = dict(
     c1_gamma=0.75, c1_alpha=0.75, c1_Q=0.75, c2=1.0, ell=0.5,
     c_x=0.6, sigma_x=0.5, sigma_u=0.5,
     tau1=1.0, tau2=0.25, iota1=1.0, iota2=0.25, p1=1.1, q1=0.9,
+    # time scaling of each command filter (1: the printed gains); omega scales tau1, iota1
+    # by omega and tau2, iota2 by omega^2, i.e. the filter runs omega times faster
+    filter_speed_gamma=1.0, filter_speed_alpha=1.0, filter_speed_Q=1.0,
     xi0=1.0, vartheta0=0.0,
 )  # fmt: skip
 
+#: The changes the working form makes, each a switch that can be turned off alone.
 SWITCHES = (
     "exact_inversion",
     "weighted_cross_terms",
     "leak_to_nominal",
-    "smooth_compensator",
-    "virtual_limits",
+    "normalized_adaptation",
+    "zero_delay_feedback",
 )
+#: Further changes available as options, off in both forms (the ablation showed that they do
+#: not help on the paper scenario: docs/pfcc-diagnosis.md).
+OPTIONAL_SWITCHES = ("smooth_compensator", "virtual_limits")
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
-WORKING_GAINS = dict()
+WORKING_GAINS = dict(
+    # found by a random search over log-uniform ranges (docs/pfcc-diagnosis.md), rounded;
+    # the loops are reordered into a bandwidth hierarchy and the filters made faster than
+    # the loops they feed
+    kappa_V1=0.12, kappa_V2=0.24, kappa_h1=0.2, kappa_h2=0.022,
+    kappa_gamma1=0.38, kappa_gamma2=2.7, kappa_alpha1=0.3, kappa_alpha2=2.2,
+    kappa_Q1=1.9, kappa_Q2=1.9, sigma_x=32.0, eps=0.15, nu=1.0,
+    filter_speed_gamma=3.3, filter_speed_alpha=50.0, filter_speed_Q=40.0,
+    c1_gamma=1.55, c1_alpha=1.18, c1_Q=1.07,
+)  # fmt: skip
 
 #: Further options of the working form.
 WORKING_OPTIONS = dict(
+    # initial command-filter outputs: "command" (the virtual commands at t = 0) or "state"
+    # (the measured gamma, alpha, Q, so that z_gamma(0) = z_alpha(0) = z_Q(0) = 0)
+    filter_init="command",
     consistent_derivative=False,  # use dx1/dt of the filter as x_d_dot instead of x2
     eps_chi=0.01,  # boundary width of the smoothed sgn in (9)
     limit_gamma_deg=3.0,  # |gamma_cmd - 0| limit
@@ -110,12 +136,14 @@ class PFCCParams:
     sigma_x: float
     rho_u: float
     sigma_u: float
-    filt: FilterGains
+    filt: tuple  # FilterGains of the gamma, alpha and Q filters
     w_h: float  # Lyapunov weight of the altitude BLF in the cross term
     leak_target: float  # 0 (printed) or 1 (working)
     exact: float  # 1.0: exact inversion; 0.0: printed sg form
     eps_chi: float  # <= 0: printed sgn
     limits: jnp.ndarray  # (3,) virtual command limits [rad, rad, rad/s]; inf: none
+    norm: float  # 1.0: normalized fault adaptation; 0.0: printed
+    zero_delay: float  # 1.0: one fixed-point pass through the actuators; 0.0: measured
     consistent: float  # 1.0: x_d_dot = dx1/dt of the filter; 0.0: the estimate x2 (printed)
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
@@ -136,6 +164,7 @@ class PFCC(AbstractController):
         out = {"form": "working"}
         out.update(PAPER_GAINS)
         out.update({s: True for s in SWITCHES})
+        out.update({s: False for s in OPTIONAL_SWITCHES})
         out.update(WORKING_OPTIONS)
         return out
 
@@ -147,10 +176,12 @@ class PFCC(AbstractController):
         out = super().resolve_params(given)
         if form == "printed":
             # the printed form: every switch off and the §5 gains, whatever else was given
-            for s in SWITCHES:
+            for s in SWITCHES + OPTIONAL_SWITCHES:
                 out[s] = False
             for k, v in PAPER_GAINS.items():
                 out[k] = given.get(k, v)
+            # filters start at the measured states: z(0) = 0 inside every envelope
+            out["filter_init"] = given.get("filter_init", "state")
         else:
             for k, v in WORKING_GAINS.items():
                 out[k] = given.get(k, v)
@@ -179,15 +210,22 @@ class PFCC(AbstractController):
                           prm["kappa_alpha2"], prm["kappa_Q2"]]),
             p=prm["p"], q=prm["q"], nu=prm["nu"], eps=prm["eps"],
             l=jnp.asarray(switching_coefficients(prm["q"], 2)),
-            c1=jnp.array([prm["c1_gamma"], prm["c1_alpha"], prm["c1_Q"]]), c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
+            c1=jnp.array([prm["c1_gamma"], prm["c1_alpha"], prm["c1_Q"]]),
+            c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
             rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho, sigma_u=prm["sigma_u"],
-            filt=FilterGains(prm["tau1"], prm["tau2"], prm["iota1"], prm["iota2"], prm["p1"],
-                             prm["q1"]),
+            filt=tuple(
+                FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
+                            prm["iota2"] * w**2, prm["p1"], prm["q1"])
+                for w in (prm["filter_speed_gamma"], prm["filter_speed_alpha"],
+                          prm["filter_speed_Q"])
+            ),
             w_h=1.0 / V0**2 if prm["weighted_cross_terms"] else 1.0,
             leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
             exact=1.0 if prm["exact_inversion"] else 0.0,
             eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
-            limits=limits, consistent=1.0 if prm["consistent_derivative"] else 0.0,
+            limits=limits, norm=1.0 if prm["normalized_adaptation"] else 0.0,
+            zero_delay=1.0 if prm["zero_delay_feedback"] else 0.0,
+            consistent=1.0 if prm["consistent_derivative"] else 0.0,
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
         )  # fmt: skip
@@ -202,9 +240,14 @@ class PFCC(AbstractController):
 
         sig = Signals(jnp.asarray(0.0), x0, ctx.trim0.inputs[0], ctx.trim0.inputs[1],
                       ctx.ref0, ctx.env0)  # fmt: skip
-        for k, name in enumerate(("gamma_cmd", "alpha_cmd", "Q_cmd")):
-            d = self.compute(sig, c0, cp).diagnostics
-            c0 = c0.at[2 * k].set(d[name])
+        if prm["filter_init"] == "command":
+            for k, name in enumerate(("gamma_cmd", "alpha_cmd", "Q_cmd")):
+                d = self.compute(sig, c0, cp).diagnostics
+                c0 = c0.at[2 * k].set(d[name])
+        elif prm["filter_init"] != "state":
+            raise ControllerError(
+                f"filter_init must be 'command' or 'state' (got {prm['filter_init']!r})"
+            )
         return cp, c0
 
     def compute(self, sig: Signals, c, cp: PFCCParams) -> ControlOutput:
@@ -238,10 +281,10 @@ class PFCC(AbstractController):
         rg = gamma_regressors(nom, x)
         ra = alpha_regressors(nom, x)
         rq = pitch_regressors(nom, x, sig.Phi)
-        gg = rg.zeta @ rg.g  # zeta_gamma^T g_gamma [1/s]
-        ga = ra.zeta @ ra.g  # zeta_alpha^T g_alpha = 1
-        gq = rq.zeta @ rq.g  # zeta_Q^T g_Q [1/s^2]
-        gv = rv.zeta @ rv.g  # zeta_V^T g_V [ft/s^2]
+        gg = _dot(rg.zeta, rg.g)  # zeta_gamma^T g_gamma [1/s]
+        ga = _dot(ra.zeta, ra.g)  # zeta_alpha^T g_alpha = 1
+        gq = _dot(rq.zeta, rq.g)  # zeta_Q^T g_Q [1/s^2]
+        gv = _dot(rv.zeta, rv.g)  # zeta_V^T g_V [ft/s^2]
 
         comp = lambda k: cp.c1[k] * chi[k] + cp.c2[k] * chi[k] ** 3
         lim = cp.limits
@@ -250,7 +293,7 @@ class PFCC(AbstractController):
             """Filter derivative (8) for the (optionally limited) command, and the rate used
             as x_d_dot: the estimate x2 (printed) or dx1/dt (consistent_derivative)."""
             x_in = lo_hi_center + jnp.clip(cmd - lo_hi_center, -lim[k], lim[k])
-            d = fixed_time_filter(state, x_in, cp.filt)
+            d = fixed_time_filter(state, x_in, cp.filt[k])
             rate = cp.consistent * d[0] + (1.0 - cp.consistent) * printed_rate
             return d, rate
 
@@ -259,30 +302,50 @@ class PFCC(AbstractController):
         gamma_cmd = law(gamma_c, phi[1] * V, Z[1])
         f_g, gd_rate = filtered(c[0:2], gamma_cmd, 0.0, 0, gd_dot)
         # gamma -> alpha_cmd
-        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_rate + phi[2] * (rg.zeta @ rg.f)
+        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_rate + phi[2] * _dot(rg.zeta, rg.f)
                    + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
         alpha_cmd = law(alpha_c, phi[2] * gg, Z[2])
         f_a, ad_rate = filtered(c[2:4], alpha_cmd, cp.alpha_trim, 1, ad_dot)
         # alpha -> Q_cmd
-        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_rate + phi[3] * (ra.zeta @ ra.f)
+        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_rate + phi[3] * _dot(ra.zeta, ra.f)
                + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
         Q_cmd = law(Q_c, phi[3] * ga, Z[3])
         f_q, Qd_rate = filtered(c[4:6], Q_cmd, 0.0, 2, Qd_dot)
         # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
-        u_Q = (fb(4) + phi[4] * (rq.zeta @ rq.f) - phi[4] * Qd_rate
+        u_Q = (fb(4) + phi[4] * _dot(rq.zeta, rq.f) - phi[4] * Qd_rate
                + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
         delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
         # velocity -> Phi_cmd
-        u_V = fb(0) + phi[0] * (rv.zeta @ rv.f) - phi[0] * r.V_dot
+        u_V = fb(0) + phi[0] * _dot(rv.zeta, rv.f) - phi[0] * r.V_dot
         Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
+        if sig.actuate is not None:
+            # zero_delay_feedback: f_V needs delta_e and f_Q needs Phi, which these very laws
+            # command; one fixed-point pass with the positions the commands produce replaces
+            # the positions measured one step earlier (a one-step delay destabilises the
+            # thrust-pitch coupling at dt = 1 ms, docs/pfcc-diagnosis.md)
+            Phi_now, de_now = sig.actuate(
+                jnp.stack([delta_cmd / cp.zeta_sum, delta_cmd / cp.zeta_sum, Phi_cmd])
+            )
+            use = cp.zero_delay
+            fV_new = _dot(rv.zeta, velocity_regressors(nom, x, de_now).f)
+            fQ_new = _dot(rq.zeta, pitch_regressors(nom, x, Phi_now).f)
+            u_V = u_V + use * phi[0] * (fV_new - _dot(rv.zeta, rv.f))
+            u_Q = u_Q + use * phi[4] * (fQ_new - _dot(rq.zeta, rq.f))
+            Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
+            delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
 
         # (9): the gaps are x_d - x_cmd with the unlimited x_cmd, so the limits are absorbed
         gaps = jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd])
         chi_dot = _chi_dot(chi, cp, gaps, jnp.stack([V, gg, ga]))
 
         # (14) adaptation; leakage towards leak_target (0 printed, 1 working) for xi_hat
-        xi_d_dot = cp.rho_u * Z[4] * u_Q - cp.rho_u * cp.sigma_u * (xi_d - cp.leak_target)
-        xi_P_dot = cp.rho_u * Z[0] * u_V - cp.rho_u * cp.sigma_u * (xi_P - cp.leak_target)
+        # normalized_adaptation divides the gradient Z u by u^2: the printed gain rho Z u makes
+        # the loop Z -> xi_hat -> u -> Z oscillate at about |u| sqrt(rho), i.e. ~50 rad/s for
+        # the thrust loop (u_V ~ -22 ft/s^2) and ~1 rad/s for the pitch loop
+        norm_Q = cp.norm * (u_Q**2 + 1e-12) + (1.0 - cp.norm)
+        norm_V = cp.norm * (u_V**2 + 1e-12) + (1.0 - cp.norm)
+        xi_d_dot = cp.rho_u * (Z[4] * u_Q / norm_Q - cp.sigma_u * (xi_d - cp.leak_target))
+        xi_P_dot = cp.rho_u * (Z[0] * u_V / norm_V - cp.sigma_u * (xi_P - cp.leak_target))
         th_dot = cp.rho_x * Z * phi * sg(Z * phi, eps) - cp.rho_x * cp.sigma_x * th
 
         c_dot = jnp.concatenate([f_g, f_a, f_q, chi_dot, jnp.stack([xi_d_dot, xi_P_dot]),

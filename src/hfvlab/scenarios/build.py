@@ -173,7 +173,8 @@ def check_interface_and_initial(b: Built, source: str) -> None:
             source, "controller", f"{name}: compute() failed at t = 0: {e}"
         ) from None
     checks = [
-        (np.shape(out.commands) == (3,), f"commands must have shape (3,), got {np.shape(out.commands)}"),
+        (np.shape(out.commands) == (3,),
+         f"commands must have shape (3,), got {np.shape(out.commands)}"),
         (np.shape(out.state_dot) == np.shape(s.c0),
          f"state derivative must have shape {np.shape(s.c0)}, got {np.shape(out.state_dot)}"),
         (np.shape(out.z) == (5,) and np.shape(out.s) == (5,), "z and s must have shape (5,)"),

@@ -43,6 +43,7 @@ from hfvlab.vehicle.parameters import VehicleParams
 
 N_PLANT = 9
 N_GM = 10
+UNROLL = int(__import__("os").environ.get("HFV_UNROLL", "1"))
 STATUS_CODES = ("ok", "constraint_violated", "left_envelope", "diverged")
 
 
@@ -97,9 +98,15 @@ def _disturbance(setup: SimSetup, t, gm):
 
 def _evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held):
     x, _, c = _split(z, None)
+
+    def actuate(commands):
+        pos = actuator_positions(setup.actuators, setup.faults, t, commands)
+        return pos["Phi"], pos["delta_e"]
+
     sig = Signals(
-        t, x, held[0], held[1], reference_at(setup.prefilter, t), envelope_at(setup.envelopes, t)
-    )
+        t, x, held[0], held[1], reference_at(setup.prefilter, t), envelope_at(setup.envelopes, t),
+        actuate,
+    )  # fmt: skip
     return ctrl.compute(sig, c, setup.cparams)
 
 
@@ -212,7 +219,7 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
                 out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), out, out_h)
             _, pos, dist = _closed_loop(setup, t, z, out)
             rec = _record(setup, t, z, out, pos, dist)
-            carry, _ = jax.lax.scan(step, carry, None, length=cfg.log_every)
+            carry, _ = jax.lax.scan(step, carry, None, length=cfg.log_every, unroll=UNROLL)
             return carry, rec
 
         n_blocks = cfg.n_steps // cfg.log_every

@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import jax.numpy as jnp
 
+from hfvlab._small import small_dot as _dot
 from hfvlab.vehicle.aerodynamics import forces
 from hfvlab.vehicle.atmosphere import dynamic_pressure
 from hfvlab.vehicle.dynamics import ganged_inputs
@@ -116,12 +117,12 @@ def lumped_disturbances(p: VehicleParams, x, Phi, delta_e, disturbance=None):
     qS = qbar * p.S
     T = forces(p, x, ganged_inputs(p, Phi, delta_e)).T
     residual_lift = qS / (p.m * V) * (p.CL_de + p.k_ec * p.CL_dc) * delta_e
-    d_V = qS / p.m * jnp.dot(p.CT_eta, eta) * jnp.cos(alpha) - qS / p.m * jnp.dot(p.CD_eta, eta)
+    d_V = qS / p.m * _dot(p.CT_eta, eta) * jnp.cos(alpha) - qS / p.m * _dot(p.CD_eta, eta)
     d_h = V * (jnp.sin(gamma) - gamma)
-    d_gamma = qS / (p.m * V) * jnp.dot(p.CL_eta, eta) + T * jnp.sin(alpha) / (p.m * V)
+    d_gamma = qS / (p.m * V) * _dot(p.CL_eta, eta) + T * jnp.sin(alpha) / (p.m * V)
     d_gamma = d_gamma + residual_lift
     d_alpha = -d_gamma
-    d_Q = qS / p.Iyy * (p.zT * jnp.dot(p.CT_eta, eta) + p.cbar * jnp.dot(p.CM_eta, eta))
+    d_Q = qS / p.Iyy * (p.zT * _dot(p.CT_eta, eta) + p.cbar * _dot(p.CM_eta, eta))
     d = jnp.stack([d_V, d_h, d_gamma, d_alpha, d_Q])
     return d if disturbance is None else d + disturbance
 
@@ -134,10 +135,10 @@ def decomposed_rhs(p: VehicleParams, x, Phi, delta_e, disturbance=None):
     ra = alpha_regressors(p, x)
     rq = pitch_regressors(p, x, Phi)
     nominal = jnp.stack([
-        rv.zeta @ (rv.f + rv.g * Phi),
+        _dot(rv.zeta, rv.f + rv.g * Phi),
         V * gamma,
-        rg.zeta @ (rg.f + rg.g * alpha),
-        ra.zeta @ (ra.f + ra.g * Q),
-        rq.zeta @ (rq.f + rq.g * delta_e),
+        _dot(rg.zeta, rg.f + rg.g * alpha),
+        _dot(ra.zeta, ra.f + ra.g * Q),
+        _dot(rq.zeta, rq.f + rq.g * delta_e),
     ])  # fmt: skip
     return nominal + lumped_disturbances(p, x, Phi, delta_e, disturbance)

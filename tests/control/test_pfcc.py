@@ -1,0 +1,94 @@
+"""PFCC on the paper scenario: the printed form's status, the working form's envelopes."""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hfvlab.cli import app
+from hfvlab.control.pfcc import PAPER_GAINS, PFCC, SWITCHES
+from hfvlab.reference.envelopes import ENVELOPE_STATES
+from hfvlab.scenarios.build import build
+from hfvlab.scenarios.load import load_scenario
+from hfvlab.sim.engine import simulate
+from hfvlab.sim.solution import status_of
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "scenarios" / "paper.toml"
+QUIET = ["uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
+         "disturbances.sinusoid.enabled=false"]  # fmt: skip
+
+
+def test_printed_form_is_the_paper_and_ends_with_a_clear_status():
+    p = PFCC().resolve_params({"form": "printed"})
+    for k, v in PAPER_GAINS.items():
+        assert p[k] == v, k  # §5 gains, untouched
+    assert not any(p[s] for s in SWITCHES)
+    sc = load_scenario(PAPER, ["duration=2", 'gains.pfcc.form="printed"'])
+    b = build(sc)
+    recs, st = simulate(b.controller, b.config, b.setup)
+    s = status_of(st)
+    # measured: the printed form leaves the gamma envelope in the first millisecond
+    assert s["status"] in ("left_envelope", "diverged")
+    assert s.get("envelope_time", s.get("diverged_time")) < 0.1
+    assert np.all(np.isfinite(np.asarray(recs["x"])))
+
+
+def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
+    """Paper scenario without the aerodynamic uncertainty and disturbances, first 20 s:
+    every s_x strictly inside (-k_L, k_H) at every logged step, and V, h track."""
+    sc = load_scenario(PAPER, ["duration=20"] + QUIET)
+    b = build(sc)
+    recs, st = simulate(b.controller, b.config, b.setup)
+    assert status_of(st)["status"] == "ok"
+    s, kL, kH = (np.asarray(recs[k]) for k in ("s", "k_L", "k_H"))
+    for j, x in enumerate(ENVELOPE_STATES):
+        assert np.all((-kL[:, j] < s[:, j]) & (s[:, j] < kH[:, j])), x
+    t = np.asarray(recs["t"])
+    z = np.asarray(recs["z"])
+    late = t > 10.0
+    # measured with the working gains: |z_V| < 0.09 ft/s and |z_h| falling from 0.75 ft
+    # to 0.48 ft over 10..20 s (a slow altitude loop: kappa_h2 = 0.022); the envelope of
+    # s_h at 10 s is (-1.17, 0.19) ft, the compensator chi_gamma absorbs the difference
+    assert np.max(np.abs(z[late, 0])) < 0.1
+    assert np.max(np.abs(z[late, 1])) < 1.0
+    assert abs(z[-1, 1]) < 0.8 * abs(z[np.argmax(late), 1])
+
+
+def test_bounds_command(tmp_path):
+    r = CliRunner().invoke(app, ["bounds", str(PAPER), "--set", 'gains.pfcc.form="printed"'])
+    assert r.exit_code == 0, r.output
+    # T1_max for the printed filter gains: closed form of tests/control/test_blocks.py
+    assert "T1_max = 101.4618 s" in r.output
+    # C_p = min(2^(4/3) kappa_i1, sigma) = 0.5, C_q = 0.5, mu0 = 0.5, p = 5/3, q = 3/5:
+    # T0_max = 2 / (0.5 * 0.5 * 2/3) + 2 / (0.5 * 0.4) = 12 + 10 = 22 s
+    assert "T0_max (26) = 22.0000 s" in r.output
+
+
+def test_fixed_time_command_writes_figure_and_table(tmp_path):
+    r = CliRunner().invoke(app, ["fixed-time", "--out", str(tmp_path), "--decades-above", "4"])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "fixed_time_filter.png").stat().st_size > 10_000
+    rows = list(csv.DictReader(open(tmp_path / "fixed_time_filter.csv")))
+    assert len(rows) == 3 * 7 + 1
+    T1 = float(rows[0]["T1_max_s"])
+    assert all(float(r["settling_fixed_time_s"]) < T1 for r in rows)
+
+
+def test_bad_pfcc_option_refused(tmp_path):
+    r = CliRunner().invoke(app, ["run", str(PAPER), "--out", str(tmp_path), "--set",
+                                 'gains.pfcc.form="sloppy"'])  # fmt: skip
+    assert r.exit_code == 2 and "form must be" in r.output
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("q,n", [(0.6, 2), (0.5, 3)])
+def test_switching_coefficients_solve_their_equation(q, n):
+    from hfvlab.control.switching_term import falling_factorial, switching_coefficients
+
+    l = switching_coefficients(q, n)
+    for j in range(n):
+        lhs = sum(falling_factorial(2 * m + 1, j) * l[m] for m in range(n))
+        assert lhs == pytest.approx(falling_factorial(q, j), rel=1e-12)
