@@ -16,14 +16,20 @@ $(STAMP): pyproject.toml
 
 demo: install
 	$(BIN)/hfvlab trim --vehicle parker2007 --V 7700 --h 85000
+	$(BIN)/hfvlab fixed-time --out results/fixed_time
+	$(BIN)/hfvlab bounds scenarios/paper.toml
+	$(BIN)/hfvlab run scenarios/paper.toml --controller pfcc --out results/paper/working --plot
+	$(BIN)/hfvlab run scenarios/paper.toml --controller pfcc --out results/paper/printed \
+		--set 'gains.pfcc.form="printed"' --plot
+	$(BIN)/hfvlab run scenarios/paper.toml --controller lqr --out results/paper/lqr --plot
 
 test: install
-	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest -q
 
 lint: install
-	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
 
 bench: install
 	$(BIN)/python benchmarks/engine.py

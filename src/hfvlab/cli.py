@@ -152,6 +152,7 @@ def run(
     controller: Annotated[str | None, typer.Option(help="name or file.py:Class")] = None,
     out: Annotated[str, typer.Option(help="output directory")] = "results/run",
     overrides: Overrides = None,
+    plot: Annotated[bool, typer.Option("--plot", help="also write OUT/<controller>.png")] = False,
 ) -> None:
     """Run one scenario and write OUT/<controller>.nc (xarray Dataset, netCDF)."""
     from rich.console import Console
@@ -172,6 +173,11 @@ def run(
     typer.echo(f"IAE  V = {s['iae_V']:.6g} ft s, h = {s['iae_h']:.6g} ft s")
     typer.echo(f"RMSE V = {s['rmse_V']:.6g} ft/s, h = {s['rmse_h']:.6g} ft")
     typer.echo(f"wall time: {wall:.2f} s (compile included); written {path}")
+    if plot:
+        from hfvlab.analysis.plots import plot_run
+
+        png = plot_run(ds, path.with_suffix(".png"), f"{scenario}: {ds.attrs['controller']}")
+        typer.echo(f"figure: {png}")
 
 
 @app.command("fixed-time")

@@ -73,7 +73,7 @@ PAPER_GAINS = dict(
     kappa_V1=5.0, kappa_V2=10.0,
     p=5.0 / 3.0, q=3.0 / 5.0, nu=0.05, eps=0.1,
     c1_gamma=0.75, c1_alpha=0.75, c1_Q=0.75, c2=1.0, ell=0.5,
-    c_x=0.6, sigma_x=0.5, sigma_u=0.5,
+    c_x=0.6, c_u=0.6, sigma_x=0.5, sigma_u=0.5,
     tau1=1.0, tau2=0.25, iota1=1.0, iota2=0.25, p1=1.1, q1=0.9,
     # time scaling of each command filter (1: the printed gains); omega scales tau1, iota1
     # by omega and tau2, iota2 by omega^2, i.e. the filter runs omega times faster
@@ -192,7 +192,11 @@ class PFCC(AbstractController):
         c_x = prm["c_x"]
         if not c_x > 0.5:
             raise ControllerError(f"c_x must exceed 1/2 (got {c_x})")
+        c_u = prm["c_u"]
+        if not c_u > 0.5:
+            raise ControllerError(f"c_u must exceed 1/2 (got {c_u})")
         rho = 2 * c_x / (2 * c_x - 1)  # rho_x = 2c_x / (2c_x - 1) (below (15)); = 6 for 0.6
+        rho_u = 2 * c_u / (2 * c_u - 1)  # rho_u likewise from c_u
         d = math.radians
         limits = (
             jnp.array(
@@ -212,7 +216,7 @@ class PFCC(AbstractController):
             l=jnp.asarray(switching_coefficients(prm["q"], 2)),
             c1=jnp.array([prm["c1_gamma"], prm["c1_alpha"], prm["c1_Q"]]),
             c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
-            rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho, sigma_u=prm["sigma_u"],
+            rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho_u, sigma_u=prm["sigma_u"],
             filt=tuple(
                 FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
                             prm["iota2"] * w**2, prm["p1"], prm["q1"])
