@@ -1,14 +1,18 @@
-"""Engine speed: compile time and wall time of a 300 s run at dt = 1 ms, against the plain
-NumPy oracle plant integrated by a Python RK4 loop.
+"""Engine speed: compile time and wall time of a 300 s run at dt = 1 ms, against the same
+closed-loop run (LQR reference controller) with the plain NumPy oracle plant and the LQR law
+in NumPy, integrated by a Python RK4 loop.
 
-Prints its figures; not a test. Run: .venv/bin/python benchmarks/engine.py [--seconds S]
-The baseline is timed on a shorter horizon and scaled (it is a pure Python loop, linear in
-the number of steps); pass --baseline-seconds to change it.
+Scenario: scenarios/paper.toml without the aerodynamic uncertainty and disturbances (so that
+both runs fly the whole 300 s; the engine still evaluates its disturbance models). Prints
+its figures; not a test. Run: .venv/bin/python benchmarks/engine.py [--controller pfcc]
+The baseline is timed on a shorter horizon and scaled (a pure Python loop is linear in the
+number of steps); pass --baseline-seconds to change it.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -27,21 +31,45 @@ from oracle import oracle_rhs  # noqa: E402
 ROOT = os.path.join(os.path.dirname(__file__), "..")
 
 
-def python_baseline(b, seconds: float, dt: float) -> float:
-    """Wall time of a Python RK4 loop over the NumPy oracle with a fixed trim input."""
-    p = b.setup.plant
-    x = np.asarray(b.setup.x0, dtype=float)
-    Phi, de = (float(v) for v in b.context.trim0.inputs)
-    f = lambda x: oracle_rhs(x, Phi, de, p)
+def python_baseline(b, seconds: float, dt: float) -> tuple[float, np.ndarray]:
+    """Wall time of a Python RK4 loop: NumPy oracle plant + the LQR law u = u* - K e with its
+    two integrator states, the reference of the scenario, limits as in the engine."""
+    from hfvlab.control.lqr import LQR
+
+    lq = LQR()
+    cp, _ = lq.init(b.context, lq.resolve_params({}))
+    K = np.asarray(cp.K)
+    xt, ut = np.asarray(cp.x_trim), np.asarray(cp.u_trim)
+    p, act, pre = b.setup.plant, b.setup.actuators, b.setup.prefilter
+    dmax = float(act.delta_max)
+
+    V0, h0, dV, dh = (float(v) for v in (pre.V0, pre.h0, pre.dV, pre.dh))
+    wV, wh, ts = float(pre.omega_V), float(pre.omega_h), float(pre.t_step)
+
+    def ref(t, r0, d, om):  # the triple-pole prefilter in plain Python
+        y = om * max(t - ts, 0.0)
+        return r0 + d * (1.0 - math.exp(-y) * (1.0 + y + 0.5 * y * y))
+
+    def f(t, w):
+        x, ci = w[:9], w[9:]
+        zV, zh = x[0] - ref(t, V0, dV, wV), x[1] - ref(t, h0, dh, wh)
+        e = np.array([zV, zh, x[2] - xt[2], x[3] - xt[3], x[4], ci[0], ci[1]])
+        u = ut - K @ e
+        Phi = min(max(u[0], float(act.Phi_min)), float(act.Phi_max))
+        de = min(max(u[1], -dmax), dmax)
+        return np.concatenate([oracle_rhs(x, Phi, de, p), [zV, zh]])
+
+    w = np.concatenate([np.asarray(b.setup.x0, dtype=float), np.zeros(2)])
     n = int(round(seconds / dt))
     t0 = time.perf_counter()
-    for _ in range(n):
-        k1 = f(x)
-        k2 = f(x + 0.5 * dt * k1)
-        k3 = f(x + 0.5 * dt * k2)
-        k4 = f(x + dt * k3)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return time.perf_counter() - t0
+    for k in range(n):
+        t = k * dt
+        k1 = f(t, w)
+        k2 = f(t + 0.5 * dt, w + 0.5 * dt * k1)
+        k3 = f(t + 0.5 * dt, w + 0.5 * dt * k2)
+        k4 = f(t + dt, w + dt * k3)
+        w = w + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return time.perf_counter() - t0, w[:9]
 
 
 def main() -> None:
@@ -50,7 +78,9 @@ def main() -> None:
     ap.add_argument("--baseline-seconds", type=float, default=10.0)
     ap.add_argument("--controller", default="lqr")
     a = ap.parse_args()
-    overrides = [f"duration={a.seconds}", f"controller={a.controller!r}".replace("'", '"')]
+    overrides = [f"duration={a.seconds}", f"controller={a.controller!r}".replace("'", '"'),
+                 "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
+                 "disturbances.sinusoid.enabled=false"]  # fmt: skip
     sc = load_scenario(os.path.join(ROOT, "scenarios", "paper.toml"), overrides)
     b = build(sc, check_initial=False)
     t0 = time.perf_counter()
@@ -61,7 +91,9 @@ def main() -> None:
     recs, st = simulate(b.controller, b.config, b.setup)
     jax.block_until_ready(recs)
     run = time.perf_counter() - t0
-    base = python_baseline(b, a.baseline_seconds, sc.dt) * a.seconds / a.baseline_seconds
+    lqr_b = b if a.controller == "lqr" else build(sc, "lqr", check_initial=False)
+    base_t, _ = python_baseline(lqr_b, a.baseline_seconds, sc.dt)
+    base = base_t * a.seconds / a.baseline_seconds
     print(
         f"controller: {a.controller}, {a.seconds:g} s simulated at dt = {sc.dt * 1e3:g} ms "
         f"({int(round(a.seconds / sc.dt))} RK4 steps), cores: {os.cpu_count()}"
@@ -69,10 +101,13 @@ def main() -> None:
     print(f"engine compile time:            {first - run:8.2f} s")
     print(f"engine wall time (compiled):    {run:8.2f} s")
     print(
-        f"python RK4 + numpy oracle plant:{base:8.2f} s (plant only, scaled from "
-        f"{a.baseline_seconds:g} s)"
+        f"python RK4, numpy oracle + LQR: {base:8.2f} s (scaled from "
+        f"{a.baseline_seconds:g} s of the same closed-loop LQR run)"
     )
-    print(f"speed-up:                       {base / run:8.1f} x")
+    print(
+        f"speed-up:                       {base / run:8.1f} x "
+        f"(engine with {a.controller} against the LQR baseline)"
+    )
     print(f"status of the engine run: {int(np.asarray(st['status']))} (0 = ok)")
 
 
