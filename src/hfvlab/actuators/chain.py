@@ -40,10 +40,15 @@ def actuator_positions(cfg: ActuatorConfig, fa: FaultArrays, t, commands):
     Returns:
         dict with ``delta1``, ``delta2``, ``delta_e`` [rad], ``Phi`` and the limited commands.
     """
+    sigma, nu = fault_factors(fa, t)
+    return positions_from_factors(cfg, sigma, nu, commands)
+
+
+def positions_from_factors(cfg: ActuatorConfig, sigma, nu, commands):
+    """As :func:`actuator_positions`, with the fault factors sigma (3,), nu (3,) in force."""
     d1c = jnp.clip(commands[0], -cfg.delta_max, cfg.delta_max)
     d2c = jnp.clip(commands[1], -cfg.delta_max, cfg.delta_max)
     phic = jnp.clip(commands[2], cfg.Phi_min, cfg.Phi_max)
-    sigma, nu = fault_factors(fa, t)
     d1 = jnp.clip(sigma[0] * d1c + nu[0], -cfg.delta_max, cfg.delta_max)
     d2 = jnp.clip(sigma[1] * d2c + nu[1], -cfg.delta_max, cfg.delta_max)
     phi = jnp.clip(sigma[2] * phic + nu[2], cfg.Phi_min, cfg.Phi_max)

@@ -25,25 +25,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from hfvlab.actuators.chain import ActuatorConfig, actuator_positions
-from hfvlab.actuators.faults import FaultArrays
+from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
+from hfvlab.actuators.faults import FaultArrays, fault_factors
 from hfvlab.control.base import AbstractController, ControlOutput, Signals
 from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_rhs, noise_at
 from hfvlab.disturbances.sinusoid import sinusoid_at
-from hfvlab.reference.envelopes import Envelopes, envelope_at
-from hfvlab.reference.prefilter import StepPrefilter, reference_at
-from hfvlab.sim.rk4 import rk4_step
+from hfvlab.reference.envelopes import Envelopes, EnvelopeValues, envelope_at
+from hfvlab.reference.prefilter import Reference, StepPrefilter, reference_at
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import VehicleParams
 
 N_PLANT = 9
 N_GM = 10
-UNROLL = int(__import__("os").environ.get("HFV_UNROLL", "1"))
 STATUS_CODES = ("ok", "constraint_violated", "left_envelope", "diverged")
 
 
@@ -88,42 +86,64 @@ def _split(z, n_c):
     return z[:N_PLANT], z[N_PLANT : N_PLANT + N_GM], z[N_PLANT + N_GM :]
 
 
-def _disturbance(setup: SimSetup, t, gm):
-    gmv = setup.gm_on * setup.gm_scale * gauss_markov_output(gm)
+class Exo(NamedTuple):
+    """Everything of the closed loop that depends on time alone: reference, envelopes,
+    fault factors, sinusoidal perturbations and the held noise sample.
+
+    The engine evaluates it for all the stage times of a log block in one vectorised call
+    (docs/decisions.md: these small time-dependent computations, evaluated per stage, cost
+    most of an RK4 step on the CPU).
+    """
+
+    ref: Reference
+    env: EnvelopeValues
+    sigma: jnp.ndarray  # (3,) effectiveness of elevator 1, elevator 2, Phi
+    nu: jnp.ndarray  # (3,) biases
+    sin: jnp.ndarray  # (5,) sinusoidal perturbations
+    w: jnp.ndarray  # (5,) noise sample driving (17)
+
+
+def exo_at(setup: SimSetup, t) -> Exo:
+    """The time-only signals at time ``t``."""
+    sigma, nu = fault_factors(setup.faults, t)
     sv = setup.sin_on * sinusoid_at(
         t, setup.sin_t_start, setup.sin_amp_V, setup.sin_amp_h, setup.sin_omega
     )
-    return gmv + sv
+    return Exo(
+        reference_at(setup.prefilter, t), envelope_at(setup.envelopes, t), sigma, nu, sv,
+        noise_at(setup.noise, setup.noise_period, t),
+    )  # fmt: skip
 
 
-def _evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held):
+def _evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held, ex: Exo):
     x, _, c = _split(z, None)
 
     def actuate(commands):
-        pos = actuator_positions(setup.actuators, setup.faults, t, commands)
+        pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, commands)
         return pos["Phi"], pos["delta_e"]
 
-    sig = Signals(
-        t, x, held[0], held[1], reference_at(setup.prefilter, t), envelope_at(setup.envelopes, t),
-        actuate,
-    )  # fmt: skip
+    sig = Signals(t, x, held[0], held[1], ex.ref, ex.env, actuate)
     return ctrl.compute(sig, c, setup.cparams)
 
 
 def closed_loop_rhs(ctrl: AbstractController, setup: SimSetup, held):
     """dz/dt(t, z) of the continuous-time closed loop with actuator measurement ``held``
     (for reference solutions with other integrators)."""
-    return lambda t, z: _closed_loop(setup, t, z, _evaluate_controller(ctrl, setup, t, z, held))[0]
+
+    def f(t, z):
+        ex = exo_at(setup, t)
+        return _closed_loop(setup, t, z, _evaluate_controller(ctrl, setup, t, z, held, ex), ex)[0]
+
+    return f
 
 
-def _closed_loop(setup: SimSetup, t, z, out: ControlOutput):
+def _closed_loop(setup: SimSetup, t, z, out: ControlOutput, ex: Exo):
     """dz/dt for controller output ``out`` at time t, and the actuator/disturbance signals."""
     x, gm, _ = _split(z, None)
-    pos = actuator_positions(setup.actuators, setup.faults, t, out.commands)
-    dist = _disturbance(setup, t, gm)
-    w = noise_at(setup.noise, setup.noise_period, t)
+    pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, out.commands)
+    dist = setup.gm_on * setup.gm_scale * gauss_markov_output(gm) + ex.sin
     xdot = rhs(t, x, ganged_inputs(setup.plant, pos["Phi"], pos["delta_e"]), setup.plant, dist)
-    gmdot = gauss_markov_rhs(gm, w, setup.gm_gain)
+    gmdot = gauss_markov_rhs(gm, ex.w, setup.gm_gain)
     return jnp.concatenate([xdot, gmdot, out.state_dot]), pos, dist
 
 
@@ -139,10 +159,9 @@ def _bad_state(x):
     )
 
 
-def _record(setup, t, z, out: ControlOutput, pos, dist):
+def _record(setup, t, z, out: ControlOutput, pos, dist, ex: Exo):
     x, gm, c = _split(z, None)
-    ref = reference_at(setup.prefilter, t)
-    env = envelope_at(setup.envelopes, t)
+    ref, env = ex.ref, ex.env
     return {
         "t": t,
         "x": x,
@@ -175,28 +194,37 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
     def run(setup: SimSetup):
         z0 = jnp.concatenate([setup.x0, jnp.zeros(N_GM), setup.c0])
         held0 = setup.u_held0
-        out0 = _evaluate_controller(ctrl, setup, 0.0, z0, held0)
+        ex_at = jax.vmap(exo_at, in_axes=(None, 0))
+        pick = lambda tree, i: jax.tree_util.tree_map(lambda a: a[i], tree)
+        out0 = _evaluate_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
 
-        def step(carry, _):
+        def step(carry, exs):
             z, held, out_h, n, div_t, ev_t, ev_state = carry
+            ex0, exh, ex1 = exs  # at t, t + dt/2, t + dt
             t = n * dt
             if sampled:
-                fresh = _evaluate_controller(ctrl, setup, t, z, held)
+                fresh = _evaluate_controller(ctrl, setup, t, z, held, ex0)
                 take = (n % cfg.control_every) == 0
                 out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), fresh, out_h)
-                f = lambda tt, zz: _closed_loop(setup, tt, zz, out)[0]
-                k1, pos, _ = _closed_loop(setup, t, z, out)
+
+                def stage(tt, zz, ex):
+                    return _closed_loop(setup, tt, zz, out, ex)[0]
             else:
-                out = _evaluate_controller(ctrl, setup, t, z, held)
+                out = _evaluate_controller(ctrl, setup, t, z, held, ex0)
 
-                def f(tt, zz):
-                    return _closed_loop(setup, tt, zz, _evaluate_controller(ctrl, setup, tt, zz,
-                                                                            held))[0]  # fmt: skip
+                def stage(tt, zz, ex):
+                    o = _evaluate_controller(ctrl, setup, tt, zz, held, ex)
+                    return _closed_loop(setup, tt, zz, o, ex)[0]
 
-                k1, pos, _ = _closed_loop(setup, t, z, out)
-            z_new = rk4_step(f, t, z, dt, k1)
+            k1, pos, _ = _closed_loop(setup, t, z, out, ex0)
+            # classical RK4 (sim/rk4.py) with the time signals of its three stage times
+            t_half = (n + 0.5) * dt
+            k2 = stage(t_half, z + 0.5 * dt * k1, exh)
+            k3 = stage(t_half, z + 0.5 * dt * k2, exh)
+            k4 = stage((n + 1) * dt, z + dt * k3, ex1)
+            z_new = z + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             # envelope at the first stage: strictly inside (-k_L, k_H) is required
-            env = envelope_at(setup.envelopes, t)
+            env = ex0.env
             outside = constrained & ((out.s <= -env.k_L) | (out.s >= env.k_H) |
                                      ~jnp.isfinite(out.s))  # fmt: skip
             first_ev = jnp.isinf(ev_t) & jnp.any(outside) & jnp.isinf(div_t)
@@ -210,16 +238,23 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
             held_next = jnp.where(keep, held, jnp.stack([pos["Phi"], pos["delta_e"]]))
             return (z_next, held_next, out, n + 1, div_t, ev_t, ev_state), None
 
+        L = cfg.log_every
+        half = jnp.arange(2 * L + 1) * 0.5  # stage times of a block, in steps
+
         def block(carry, _):
             z, held, out_h, n = carry[0], carry[1], carry[2], carry[3]
             t = n * dt
-            out = _evaluate_controller(ctrl, setup, t, z, held)
+            exb = ex_at(setup, (n + half) * dt)
+            ex0 = pick(exb, 0)
+            out = _evaluate_controller(ctrl, setup, t, z, held, ex0)
             if sampled:  # the output in force during the step that starts at t
                 take = (n % cfg.control_every) == 0
                 out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), out, out_h)
-            _, pos, dist = _closed_loop(setup, t, z, out)
-            rec = _record(setup, t, z, out, pos, dist)
-            carry, _ = jax.lax.scan(step, carry, None, length=cfg.log_every, unroll=UNROLL)
+            _, pos, dist = _closed_loop(setup, t, z, out, ex0)
+            rec = _record(setup, t, z, out, pos, dist, ex0)
+            xs = (pick(exb, slice(0, 2 * L, 2)), pick(exb, slice(1, 2 * L, 2)),
+                  pick(exb, slice(2, 2 * L + 1, 2)))  # fmt: skip
+            carry, _ = jax.lax.scan(step, carry, xs, length=L)
             return carry, rec
 
         n_blocks = cfg.n_steps // cfg.log_every
@@ -228,9 +263,10 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
         carry, recs = jax.lax.scan(block, init, None, length=n_blocks)
         z, held, out_h, n, div_t, ev_t, ev_state = carry
         t_end = n * dt
-        out = out_h if sampled else _evaluate_controller(ctrl, setup, t_end, z, held)
-        _, pos, dist = _closed_loop(setup, t_end, z, out)
-        last = _record(setup, t_end, z, out, pos, dist)
+        ex_end = exo_at(setup, t_end)
+        out = out_h if sampled else _evaluate_controller(ctrl, setup, t_end, z, held, ex_end)
+        _, pos, dist = _closed_loop(setup, t_end, z, out, ex_end)
+        last = _record(setup, t_end, z, out, pos, dist, ex_end)
         recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
         status = jnp.where(
             jnp.isfinite(div_t) & ~(ev_t < div_t),
