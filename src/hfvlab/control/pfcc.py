@@ -270,11 +270,11 @@ class PFCC(AbstractController):
         Z, phi, vs, beta = blf.Z, blf.phi, blf.varsigma, blf.beta
         eps = cp.eps
 
-        def fb(i):
-            """kappa_1 [Z]^p + kappa_2 psi(Z) + vartheta_hat phi sg(Z phi | eps) + varsigma."""
-            return (cp.k1[i] * signed_power(Z[i], cp.p)
-                    + cp.k2[i] * switching_term(Z[i], cp.q, cp.nu, cp.l)
-                    + th[i] * phi[i] * sg(Z[i] * phi[i], eps) + vs[i])  # fmt: skip
+        # kappa_1 [Z]^p + kappa_2 psi(Z) + vartheta_hat phi sg(Z phi | eps) + varsigma, for all
+        # five channels at once (order V, h, gamma, alpha, Q)
+        fb_all = (cp.k1 * signed_power(Z, cp.p) + cp.k2 * switching_term(Z, cp.q, cp.nu, cp.l)
+                  + th * phi * sg(Z * phi, eps) + vs)  # fmt: skip
+        fb = lambda i: fb_all[i]
 
         def law(c_, gain, Z_i, xi=1.0):
             """(13): -xi c sg(Z xi c | eps) / (phi g) printed, -xi c / (phi g) exact."""

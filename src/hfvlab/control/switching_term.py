@@ -34,8 +34,15 @@ def switching_coefficients(q: float, n: int = 2) -> np.ndarray:
 
 
 def switching_term(Z, q, nu, l):
-    """psi(Z) of eq. (15); ``l`` from :func:`switching_coefficients`."""
+    """psi(Z) of eq. (15), elementwise for an array Z; ``l`` from
+    :func:`switching_coefficients`."""
+    Z = jnp.asarray(Z)
+    # Horner in Z^2: sum_m l_m nu^(q-2m-1) Z^(2m+1) = Z * sum_m c_m (Z^2)^m, written out so
+    # that the loop over the (few) coefficients unrolls into fusible arithmetic
     l = jnp.asarray(l)
-    powers = 2 * jnp.arange(l.shape[0]) + 1
-    inner = jnp.sum(l * Z**powers * nu ** (q - powers))
-    return jnp.where(jnp.abs(Z) >= nu, signed_power(Z, q), inner)
+    n = l.shape[0]
+    z2 = Z * Z
+    acc = jnp.zeros_like(Z)
+    for m in reversed(range(n)):
+        acc = acc * z2 + l[m] * nu ** (q - (2 * m + 1))
+    return jnp.where(jnp.abs(Z) >= nu, signed_power(Z, q), Z * acc)
