@@ -110,7 +110,6 @@ WORKING_OPTIONS = dict(
     # initial command-filter outputs: "command" (the virtual commands at t = 0) or "state"
     # (the measured gamma, alpha, Q, so that z_gamma(0) = z_alpha(0) = z_Q(0) = 0)
     filter_init="command",
-    consistent_derivative=False,  # use dx1/dt of the filter as x_d_dot instead of x2
     eps_chi=0.01,  # boundary width of the smoothed sgn in (9)
     limit_gamma_deg=3.0,  # |gamma_cmd - 0| limit
     limit_alpha_deg=3.0,  # |alpha_cmd - alpha_trim| limit
@@ -136,7 +135,7 @@ class PFCCParams:
     sigma_x: float
     rho_u: float
     sigma_u: float
-    filt: tuple  # FilterGains of the gamma, alpha and Q filters
+    filt: FilterGains  # gains as (3,) arrays: the gamma, alpha and Q filters
     w_h: float  # Lyapunov weight of the altitude BLF in the cross term
     leak_target: float  # 0 (printed) or 1 (working)
     exact: float  # 1.0: exact inversion; 0.0: printed sg form
@@ -144,7 +143,6 @@ class PFCCParams:
     limits: jnp.ndarray  # (3,) virtual command limits [rad, rad, rad/s]; inf: none
     norm: float  # 1.0: normalized fault adaptation; 0.0: printed
     zero_delay: float  # 1.0: one fixed-point pass through the actuators; 0.0: measured
-    consistent: float  # 1.0: x_d_dot = dx1/dt of the filter; 0.0: the estimate x2 (printed)
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
 
@@ -197,6 +195,9 @@ class PFCC(AbstractController):
             raise ControllerError(f"c_u must exceed 1/2 (got {c_u})")
         rho = 2 * c_x / (2 * c_x - 1)  # rho_x = 2c_x / (2c_x - 1) (below (15)); = 6 for 0.6
         rho_u = 2 * c_u / (2 * c_u - 1)  # rho_u likewise from c_u
+        # per-filter time scaling (gamma, alpha, Q filters)
+        w = jnp.array([prm["filter_speed_gamma"], prm["filter_speed_alpha"],
+                       prm["filter_speed_Q"]])  # fmt: skip
         d = math.radians
         limits = (
             jnp.array(
@@ -217,19 +218,14 @@ class PFCC(AbstractController):
             c1=jnp.array([prm["c1_gamma"], prm["c1_alpha"], prm["c1_Q"]]),
             c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
             rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho_u, sigma_u=prm["sigma_u"],
-            filt=tuple(
-                FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
-                            prm["iota2"] * w**2, prm["p1"], prm["q1"])
-                for w in (prm["filter_speed_gamma"], prm["filter_speed_alpha"],
-                          prm["filter_speed_Q"])
-            ),
+            filt=FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
+                             prm["iota2"] * w**2, prm["p1"], prm["q1"]),
             w_h=1.0 / V0**2 if prm["weighted_cross_terms"] else 1.0,
             leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
             exact=1.0 if prm["exact_inversion"] else 0.0,
             eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
             limits=limits, norm=1.0 if prm["normalized_adaptation"] else 0.0,
             zero_delay=1.0 if prm["zero_delay_feedback"] else 0.0,
-            consistent=1.0 if prm["consistent_derivative"] else 0.0,
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
         )  # fmt: skip
@@ -291,32 +287,20 @@ class PFCC(AbstractController):
         gv = _dot(rv.zeta, rv.g)  # zeta_V^T g_V [ft/s^2]
 
         comp = lambda k: cp.c1[k] * chi[k] + cp.c2[k] * chi[k] ** 3
-        lim = cp.limits
-
-        def filtered(state, cmd, lo_hi_center, k, printed_rate):
-            """Filter derivative (8) for the (optionally limited) command, and the rate used
-            as x_d_dot: the estimate x2 (printed) or dx1/dt (consistent_derivative)."""
-            x_in = lo_hi_center + jnp.clip(cmd - lo_hi_center, -lim[k], lim[k])
-            d = fixed_time_filter(state, x_in, cp.filt[k])
-            rate = cp.consistent * d[0] + (1.0 - cp.consistent) * printed_rate
-            return d, rate
 
         # altitude -> gamma_cmd
         gamma_c = fb(1) + phi[1] * comp(0) - phi[1] * r.h_dot
         gamma_cmd = law(gamma_c, phi[1] * V, Z[1])
-        f_g, gd_rate = filtered(c[0:2], gamma_cmd, 0.0, 0, gd_dot)
         # gamma -> alpha_cmd
-        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_rate + phi[2] * _dot(rg.zeta, rg.f)
+        alpha_c = (fb(2) + phi[2] * comp(1) - phi[2] * gd_dot + phi[2] * _dot(rg.zeta, rg.f)
                    + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
         alpha_cmd = law(alpha_c, phi[2] * gg, Z[2])
-        f_a, ad_rate = filtered(c[2:4], alpha_cmd, cp.alpha_trim, 1, ad_dot)
         # alpha -> Q_cmd
-        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_rate + phi[3] * _dot(ra.zeta, ra.f)
+        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_dot + phi[3] * _dot(ra.zeta, ra.f)
                + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
         Q_cmd = law(Q_c, phi[3] * ga, Z[3])
-        f_q, Qd_rate = filtered(c[4:6], Q_cmd, 0.0, 2, Qd_dot)
         # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
-        u_Q = (fb(4) + phi[4] * _dot(rq.zeta, rq.f) - phi[4] * Qd_rate
+        u_Q = (fb(4) + phi[4] * _dot(rq.zeta, rq.f) - phi[4] * Qd_dot
                + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
         delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
         # velocity -> Phi_cmd
@@ -338,6 +322,15 @@ class PFCC(AbstractController):
             Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
             delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
 
+        # the three command filters (8) as one vector operation; the (optional) magnitude
+        # limits act about 0 for gamma and Q and about the trim for alpha
+        lim = cp.limits
+        centre = jnp.stack([0.0, cp.alpha_trim, 0.0])
+        cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_cmd])
+        x_in = centre + jnp.clip(cmd - centre, -lim, lim)
+        f_filters = fixed_time_filter(jnp.stack([c[0:6:2], c[1:6:2]]), x_in, cp.filt)
+        # state layout [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d, Q_d_dot]
+        f_filters = f_filters.T.reshape(-1)
         # (9): the gaps are x_d - x_cmd with the unlimited x_cmd, so the limits are absorbed
         gaps = jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd])
         chi_dot = _chi_dot(chi, cp, gaps, jnp.stack([V, gg, ga]))
@@ -352,7 +345,7 @@ class PFCC(AbstractController):
         xi_P_dot = cp.rho_u * (Z[0] * u_V / norm_V - cp.sigma_u * (xi_P - cp.leak_target))
         th_dot = cp.rho_x * Z * phi * sg(Z * phi, eps) - cp.rho_x * cp.sigma_x * th
 
-        c_dot = jnp.concatenate([f_g, f_a, f_q, chi_dot, jnp.stack([xi_d_dot, xi_P_dot]),
+        c_dot = jnp.concatenate([f_filters, chi_dot, jnp.stack([xi_d_dot, xi_P_dot]),
                                  th_dot])  # fmt: skip
         # both elevators receive the same command (13); delta_e = zeta_sum * delta when healthy
         delta_each = delta_cmd / cp.zeta_sum
