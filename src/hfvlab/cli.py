@@ -277,8 +277,14 @@ def ablation(
     md = to_markdown(rows)
     d = Path(out)
     keys = ["variant", "status", "event", "min_margin", "iae_V", "iae_h", "t_end"]
-    csv = "\n".join([",".join(keys)] + [",".join(f"{r[k]}" for k in keys) for r in rows])
-    _write_text_atomic(d / "ablation.csv", csv + "\n")
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(keys)
+    w.writerows([[r[k] for k in keys] for r in rows])
+    _write_text_atomic(d / "ablation.csv", buf.getvalue())
     _write_text_atomic(d / "ablation.md", md)
     typer.echo(md)
 

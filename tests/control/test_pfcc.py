@@ -92,3 +92,21 @@ def test_switching_coefficients_solve_their_equation(q, n):
     for j in range(n):
         lhs = sum(falling_factorial(2 * m + 1, j) * l[m] for m in range(n))
         assert lhs == pytest.approx(falling_factorial(q, j), rel=1e-12)
+
+
+def test_ablation_table(tmp_path):
+    """One row per variant: the working form, each switch off alone, the printed form; on
+    the first second of the quiet scenario the working form is ok and the printed form
+    leaves the gamma envelope at 1 ms (section 1 of docs/pfcc-diagnosis.md)."""
+    args = ["ablation", str(PAPER), "--out", str(tmp_path), "--set", "duration=1"]
+    for q in QUIET:
+        args += ["--set", q]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 0, r.output
+    rows = list(csv.DictReader(open(tmp_path / "ablation.csv")))
+    assert [row["variant"] for row in rows] == (
+        ["working"] + [f"working, {s} off" for s in SWITCHES] + ["printed"]
+    )
+    assert rows[0]["status"] == "ok"
+    assert rows[-1]["status"] == "left_envelope" and rows[-1]["event"].startswith("gamma at")
+    assert (tmp_path / "ablation.md").read_text().count("\n") == len(rows) + 2

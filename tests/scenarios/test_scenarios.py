@@ -96,8 +96,11 @@ def test_run_writes_dataset(tmp_path):
     f = tmp_path / "s.toml"
     f.write_text(LQR)
     out = tmp_path / "out"
-    r = CliRunner().invoke(app, ["run", str(f), "--out", str(out), "--set", "duration=0.5"])
+    r = CliRunner().invoke(
+        app, ["run", str(f), "--out", str(out), "--set", "duration=0.5", "--plot"]
+    )
     assert r.exit_code == 0, r.output
+    assert (out / "lqr.png").stat().st_size > 10_000
     assert "status: ok" in r.output and "IAE" in r.output
     ds = xr.open_dataset(out / "lqr.nc")
     for v in ["V", "h", "gamma", "alpha", "Q", "eta1", "eta2", "V_ref", "h_ref", "Phi_cmd",
