@@ -12,6 +12,8 @@ from typing import Annotated
 
 import typer
 
+from hfvlab._io import write_text_atomic
+
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
@@ -205,7 +207,7 @@ def fixed_time(
     rows = ["e0,settling_fixed_time_s,settling_linear_s,T1_max_s"]
     rows += [f"{a:.6g},{b:.6g},{c:.6g},{r['T1_max']:.6g}"
              for a, b, c in zip(r["e0"], r["fixed_time"], r["linear"], strict=True)]  # fmt: skip
-    _write_text_atomic(d / "fixed_time_filter.csv", "\n".join(rows) + "\n")
+    write_text_atomic(d / "fixed_time_filter.csv", "\n".join(rows) + "\n")
     plot_fixed_time(r, d / "fixed_time_filter.png", g)
     typer.echo(f"T1_max (Lemma 3) = {r['T1_max']:.3f} s; largest settling time "
                f"{np.max(r['fixed_time']):.3f} s (fixed-time), {np.max(r['linear']):.3f} s "
@@ -284,22 +286,9 @@ def ablation(
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(keys)
     w.writerows([[r[k] for k in keys] for r in rows])
-    _write_text_atomic(d / "ablation.csv", buf.getvalue())
-    _write_text_atomic(d / "ablation.md", md)
+    write_text_atomic(d / "ablation.csv", buf.getvalue())
+    write_text_atomic(d / "ablation.md", md)
     typer.echo(md)
-
-
-def _write_text_atomic(path, text: str) -> None:
-    import os
-    import tempfile
-    from pathlib import Path
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 def main() -> None:  # pragma: no cover - console entry for python -m

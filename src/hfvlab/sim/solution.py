@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from hfvlab import __version__
+from hfvlab._io import atomic_target
 from hfvlab.analysis.metrics import envelope_margin, iae, rmse
 from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.sim.engine import STATUS_CODES
@@ -90,17 +89,9 @@ def to_dataset(recs: dict, status: dict, controller, scenario_toml: str, extra_a
 
 def write_atomic(ds: xr.Dataset, path: Path) -> Path:
     """Write netCDF to a temporary file beside ``path``, then rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_target(path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return Path(path)
 
 
 def summary(ds: xr.Dataset) -> dict:
