@@ -6,7 +6,8 @@ chi_Q_dot     = -c1 chi_Q - c2 chi_Q^3 - l sgn(chi_Q) + zeta_a^T g_a (Q_d - Q_cm
 
 chi_gamma is in ft (it corrects s_h = z_h - chi_gamma), chi_alpha and chi_Q in rad. With
 ``sign_eps`` > 0 the discontinuous sgn is replaced by sg(.|sign_eps), which a fixed-step
-integrator can follow without chattering.
+integrator can follow without chattering; ``sign_eps`` may be a traced value, <= 0 meaning
+the printed sgn, so that both forms share one compiled loop.
 """
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from hfvlab.control.signed_power import sg
 
 
 def _sign(x, eps):
-    return jnp.sign(x) if eps is None else sg(x, eps)
+    if eps is None:
+        return jnp.sign(x)
+    return jnp.where(eps > 0, sg(x, jnp.where(eps > 0, eps, 1.0)), jnp.sign(x))
 
 
 def compensating_dynamics(chi, gains, filter_gaps, input_gains, sign_eps=None):
@@ -25,7 +28,8 @@ def compensating_dynamics(chi, gains, filter_gaps, input_gains, sign_eps=None):
 
     gains: (c1 (3,), c2 (3,), ell (3,)); filter_gaps: (gamma_d - gamma_cmd,
     alpha_d - alpha_cmd, Q_d - Q_cmd); input_gains: (V, zeta_g^T g_g, zeta_a^T g_a).
-    ``sign_eps`` may be a scalar or (3,) array of boundary widths (None: the printed sgn).
+    ``sign_eps`` may be a scalar or (3,) array of boundary widths (None or <= 0: the printed
+    sgn).
     """
     c1, c2, ell = gains
     drive = jnp.stack([

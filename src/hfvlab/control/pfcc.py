@@ -236,8 +236,6 @@ class PFCC(AbstractController):
         # commands at t = 0 (evaluated outer to inner, each with the filter above it already
         # set), with zero derivative estimates: a filter started elsewhere steps at t = 0,
         # and its derivative estimate, divided by the small zeta_gamma^T g_gamma, kicks alpha.
-        from hfvlab.control.base import Signals
-
         sig = Signals(jnp.asarray(0.0), x0, ctx.trim0.inputs[0], ctx.trim0.inputs[1],
                       ctx.ref0, ctx.env0)  # fmt: skip
         if prm["filter_init"] == "command":
@@ -285,6 +283,8 @@ class PFCC(AbstractController):
         ga = _dot(ra.zeta, ra.g)  # zeta_alpha^T g_alpha = 1
         gq = _dot(rq.zeta, rq.g)  # zeta_Q^T g_Q [1/s^2]
         gv = _dot(rv.zeta, rv.g)  # zeta_V^T g_V [ft/s^2]
+        fV = _dot(rv.zeta, rv.f)  # zeta_V^T f_V at the measured delta_e
+        fQ = _dot(rq.zeta, rq.f)  # zeta_Q^T f_Q at the measured Phi
 
         comp = lambda k: cp.c1[k] * chi[k] + cp.c2[k] * chi[k] ** 3
 
@@ -300,11 +300,11 @@ class PFCC(AbstractController):
                + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
         Q_cmd = law(Q_c, phi[3] * ga, Z[3])
         # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
-        u_Q = (fb(4) + phi[4] * _dot(rq.zeta, rq.f) - phi[4] * Qd_dot
+        u_Q = (fb(4) + phi[4] * fQ - phi[4] * Qd_dot
                + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
         delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
         # velocity -> Phi_cmd
-        u_V = fb(0) + phi[0] * _dot(rv.zeta, rv.f) - phi[0] * r.V_dot
+        u_V = fb(0) + phi[0] * fV - phi[0] * r.V_dot
         Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
         if sig.actuate is not None:
             # zero_delay_feedback: f_V needs delta_e and f_Q needs Phi, which these very laws
@@ -317,8 +317,8 @@ class PFCC(AbstractController):
             use = cp.zero_delay
             fV_new = _dot(rv.zeta, velocity_regressors(nom, x, de_now).f)
             fQ_new = _dot(rq.zeta, pitch_regressors(nom, x, Phi_now).f)
-            u_V = u_V + use * phi[0] * (fV_new - _dot(rv.zeta, rv.f))
-            u_Q = u_Q + use * phi[4] * (fQ_new - _dot(rq.zeta, rq.f))
+            u_V = u_V + use * phi[0] * (fV_new - fV)
+            u_Q = u_Q + use * phi[4] * (fQ_new - fQ)
             Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
             delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
 
@@ -333,7 +333,9 @@ class PFCC(AbstractController):
         f_filters = f_filters.T.reshape(-1)
         # (9): the gaps are x_d - x_cmd with the unlimited x_cmd, so the limits are absorbed
         gaps = jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd])
-        chi_dot = _chi_dot(chi, cp, gaps, jnp.stack([V, gg, ga]))
+        chi_dot = compensating_dynamics(
+            chi, (cp.c1, cp.c2, cp.ell), gaps, jnp.stack([V, gg, ga]), sign_eps=cp.eps_chi
+        )
 
         # (14) adaptation; leakage towards leak_target (0 printed, 1 working) for xi_hat
         # normalized_adaptation divides the gradient Z u by u^2: the printed gain rho Z u makes
@@ -361,11 +363,3 @@ class PFCC(AbstractController):
             "Z_Q": Z[4],
         }
         return ControlOutput(cmds, c_dot, z, s, diag)
-
-
-def _chi_dot(chi, cp: PFCCParams, gaps, input_gains):
-    """(9) with the printed sgn, or sg(.|eps_chi) when smooth_compensator is on."""
-    smooth = compensating_dynamics(chi, (cp.c1, cp.c2, cp.ell), gaps, input_gains,
-                                   sign_eps=jnp.maximum(cp.eps_chi, 1e-12))  # fmt: skip
-    printed = compensating_dynamics(chi, (cp.c1, cp.c2, cp.ell), gaps, input_gains, None)
-    return jnp.where(cp.eps_chi > 0, smooth, printed)
