@@ -194,12 +194,12 @@ def fixed_time(
 
     from hfvlab.analysis.fixed_time import filter_settling_times
     from hfvlab.analysis.plots import plot_fixed_time
-    from hfvlab.control.fixed_time_filter import FilterGains
     from hfvlab.control.pfcc import PAPER_GAINS as G
+    from hfvlab.control.pfcc import filter_gains
 
     if decades_above < 3:
         fail("--decades-above: must be at least 3 (the check spans 1e-3 to 1e3 at least)")
-    g = FilterGains(G["tau1"], G["tau2"], G["iota1"], G["iota2"], G["p1"], G["q1"])
+    g = filter_gains(G)["gamma"]  # the printed gains (all three filters alike)
     e0 = np.logspace(-3, decades_above, 3 * (decades_above + 3) + 1)
     r = filter_settling_times(g, e0, horizon=max(300.0, 3.0 * 101.5))
     d = Path(out)
@@ -223,8 +223,8 @@ def bounds(
     """Fixed-time bounds: T_1,max of Lemma 3 per filter, T_0,max of (26), T_2 of (29)."""
     from hfvlab.analysis.fixed_time import controller_bounds
     from hfvlab.control.base import ControllerError
-    from hfvlab.control.fixed_time_filter import FilterGains, settling_time_bound
-    from hfvlab.control.pfcc import PFCC
+    from hfvlab.control.fixed_time_filter import settling_time_bound
+    from hfvlab.control.pfcc import PFCC, filter_gains
 
     if not 0.0 < mu0 < 1.0:
         fail(f"--mu0: must lie in (0, 1) (got {mu0})")
@@ -234,10 +234,7 @@ def bounds(
     except ControllerError as e:
         fail(f"{scenario}: gains.pfcc: {e}")
     T1s = {}
-    for x in ("gamma", "alpha", "Q"):
-        w = prm[f"filter_speed_{x}"]
-        g = FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
-                        prm["iota2"] * w**2, prm["p1"], prm["q1"])  # fmt: skip
+    for x, g in filter_gains(prm).items():
         b = settling_time_bound(g)
         T1s[x] = b["T1_max"]
         typer.echo(f"filter {x:5s}: tau1 = {g.tau1:g}, tau2 = {g.tau2:g}, iota1 = {g.iota1:g}, "

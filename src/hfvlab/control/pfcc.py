@@ -117,6 +117,27 @@ WORKING_OPTIONS = dict(
 )
 
 
+FILTERS = ("gamma", "alpha", "Q")
+
+
+def filter_gains(prm: dict) -> dict[str, FilterGains]:
+    """The gains of the gamma, alpha and Q command filters (8): the base gains tau, iota run
+    ``filter_speed_x`` times faster (tau1, iota1 times omega; tau2, iota2 times omega^2)."""
+    out = {}
+    for x in FILTERS:
+        w = prm[f"filter_speed_{x}"]
+        out[x] = FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
+                             prm["iota2"] * w**2, prm["p1"], prm["q1"])  # fmt: skip
+    return out
+
+
+def _stacked(gains: dict[str, FilterGains]) -> FilterGains:
+    """The three filters' gains as (3,) arrays, so that (8) runs as one vector operation."""
+    g = list(gains.values())
+    arr = lambda k: jnp.array([getattr(x, k) for x in g])
+    return FilterGains(arr("tau1"), arr("tau2"), arr("iota1"), arr("iota2"), g[0].p1, g[0].q1)
+
+
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class PFCCParams:
@@ -195,9 +216,6 @@ class PFCC(AbstractController):
             raise ControllerError(f"c_u must exceed 1/2 (got {c_u})")
         rho = 2 * c_x / (2 * c_x - 1)  # rho_x = 2c_x / (2c_x - 1) (below (15)); = 6 for 0.6
         rho_u = 2 * c_u / (2 * c_u - 1)  # rho_u likewise from c_u
-        # per-filter time scaling (gamma, alpha, Q filters)
-        w = jnp.array([prm["filter_speed_gamma"], prm["filter_speed_alpha"],
-                       prm["filter_speed_Q"]])  # fmt: skip
         d = math.radians
         limits = (
             jnp.array(
@@ -218,8 +236,7 @@ class PFCC(AbstractController):
             c1=jnp.array([prm["c1_gamma"], prm["c1_alpha"], prm["c1_Q"]]),
             c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
             rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho_u, sigma_u=prm["sigma_u"],
-            filt=FilterGains(prm["tau1"] * w, prm["tau2"] * w**2, prm["iota1"] * w,
-                             prm["iota2"] * w**2, prm["p1"], prm["q1"]),
+            filt=_stacked(filter_gains(prm)),
             w_h=1.0 / V0**2 if prm["weighted_cross_terms"] else 1.0,
             leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
             exact=1.0 if prm["exact_inversion"] else 0.0,

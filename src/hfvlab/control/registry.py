@@ -15,8 +15,6 @@ from hfvlab.control.base import AbstractController, ControllerError
 BUILTIN = {
     "lqr": "hfvlab.control.lqr:LQR",
     "pfcc": "hfvlab.control.pfcc:PFCC",
-    "cicc": "hfvlab.control.cicc:CICC",
-    "ciuc": "hfvlab.control.ciuc:CIUC",
 }
 
 
@@ -29,10 +27,7 @@ def get_controller(spec: str) -> AbstractController:
     """The controller called ``spec``: a built-in name or ``file.py:ClassName``."""
     if spec in BUILTIN:
         mod, cls = BUILTIN[spec].split(":")
-        try:
-            return _load_module_class(mod, cls)()
-        except ModuleNotFoundError:
-            raise ControllerError(f"controller {spec!r} is not available in this version") from None
+        return _load_module_class(mod, cls)()
     if ":" in spec:
         path, cls_name = spec.rsplit(":", 1)
         p = Path(path)

@@ -60,7 +60,7 @@ def envelopes(sc: Scenario) -> Envelopes:
     def rows(side):
         return jnp.array(
             [
-                [getattr(getattr(sc.envelopes, x), side).__getattribute__(k) for k in "abc"]
+                [getattr(getattr(getattr(sc.envelopes, x), side), k) for k in "abc"]
                 for x in ENVELOPE_STATES
             ]  # fmt: skip
         )

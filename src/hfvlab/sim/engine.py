@@ -37,6 +37,7 @@ from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_r
 from hfvlab.disturbances.sinusoid import sinusoid_at
 from hfvlab.reference.envelopes import Envelopes, EnvelopeValues, envelope_at
 from hfvlab.reference.prefilter import Reference, StepPrefilter, reference_at
+from hfvlab.sim.rk4 import rk4_step
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import VehicleParams
 
@@ -82,7 +83,7 @@ class SimConfig:
     constrained: tuple[bool, ...] = field(default=(True, True, True, True, True))
 
 
-def _split(z, n_c):
+def _split(z):
     return z[:N_PLANT], z[N_PLANT : N_PLANT + N_GM], z[N_PLANT + N_GM :]
 
 
@@ -116,7 +117,7 @@ def exo_at(setup: SimSetup, t) -> Exo:
 
 
 def _evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held, ex: Exo):
-    x, _, c = _split(z, None)
+    x, _, c = _split(z)
 
     def actuate(commands):
         pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, commands)
@@ -139,7 +140,7 @@ def closed_loop_rhs(ctrl: AbstractController, setup: SimSetup, held):
 
 def _closed_loop(setup: SimSetup, t, z, out: ControlOutput, ex: Exo):
     """dz/dt for controller output ``out`` at time t, and the actuator/disturbance signals."""
-    x, gm, _ = _split(z, None)
+    x, gm, _ = _split(z)
     pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, out.commands)
     dist = setup.gm_on * setup.gm_scale * gauss_markov_output(gm) + ex.sin
     xdot = rhs(t, x, ganged_inputs(setup.plant, pos["Phi"], pos["delta_e"]), setup.plant, dist)
@@ -160,7 +161,7 @@ def _bad_state(x):
 
 
 def _record(setup, t, z, out: ControlOutput, pos, dist, ex: Exo):
-    x, gm, c = _split(z, None)
+    x, gm, c = _split(z)
     ref, env = ex.ref, ex.env
     return {
         "t": t,
@@ -217,12 +218,7 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
                     return _closed_loop(setup, tt, zz, o, ex)[0]
 
             k1, pos, _ = _closed_loop(setup, t, z, out, ex0)
-            # classical RK4 (sim/rk4.py) with the time signals of its three stage times
-            t_half = (n + 0.5) * dt
-            k2 = stage(t_half, z + 0.5 * dt * k1, exh)
-            k3 = stage(t_half, z + 0.5 * dt * k2, exh)
-            k4 = stage((n + 1) * dt, z + dt * k3, ex1)
-            z_new = z + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            z_new = rk4_step(stage, t, z, dt, k1, stage_args=(exh, ex1))
             # envelope at the first stage: strictly inside (-k_L, k_H) is required
             env = ex0.env
             outside = constrained & ((out.s <= -env.k_L) | (out.s >= env.k_H) |
