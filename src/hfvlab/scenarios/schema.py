@@ -198,23 +198,6 @@ class ControllerSpec(Strict):
     params: dict = Field(default_factory=dict, description="gains of this controller")
 
 
-class MonteCarlo(Strict):
-    """Distributions of a campaign (hfvlab montecarlo)."""
-
-    uncertainty_bound: float = Field(0.3, ge=0, le=1)
-    fault_probability: float = Field(0.0, ge=0, le=1)
-    fault_kinds: list[Literal["loss", "bias", "stuck"]] = Field(
-        default_factory=lambda: ["loss", "bias", "stuck"]
-    )
-    fault_actuators: list[Literal["elevator1", "elevator2", "Phi"]] = Field(
-        default_factory=lambda: ["elevator1", "elevator2", "Phi"]
-    )
-    onset_range: tuple[float, float] = (50.0, 250.0)
-    sigma_range: tuple[float, float] = (0.4, 0.9)
-    bias_deg_range: tuple[float, float] = (-3.0, 3.0)
-    bias_Phi_range: tuple[float, float] = (-0.1, 0.1)
-
-
 class Scenario(Strict):
     vehicle: Literal["parker2007", "parker2007-rigid"] = "parker2007"
     duration: float = Field(300.0, gt=0, description="[s]")
@@ -235,7 +218,6 @@ class Scenario(Strict):
         description="gain tables per controller, [gains.NAME]; [controller.params] overrides "
         "those of the selected controller",
     )
-    montecarlo: MonteCarlo = Field(default_factory=MonteCarlo)
 
     @field_validator("controller", mode="before")
     @classmethod
