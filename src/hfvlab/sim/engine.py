@@ -204,9 +204,13 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
             ex0, exh, ex1 = exs  # at t, t + dt/2, t + dt
             t = n * dt
             if sampled:
-                fresh = _evaluate_controller(ctrl, setup, t, z, held, ex0)
-                take = (n % cfg.control_every) == 0
-                out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), fresh, out_h)
+                # the controller runs only at its sample instants (lax.cond: a single run
+                # skips it in between; under vmap both branches run, as a select)
+                out = jax.lax.cond(
+                    (n % cfg.control_every) == 0,
+                    lambda: _evaluate_controller(ctrl, setup, t, z, held, ex0),
+                    lambda: out_h,
+                )
 
                 def stage(tt, zz, ex):
                     return _closed_loop(setup, tt, zz, out, ex)[0]
@@ -242,10 +246,14 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
             t = n * dt
             exb = ex_at(setup, (n + half) * dt)
             ex0 = pick(exb, 0)
-            out = _evaluate_controller(ctrl, setup, t, z, held, ex0)
             if sampled:  # the output in force during the step that starts at t
-                take = (n % cfg.control_every) == 0
-                out = jax.tree_util.tree_map(lambda a, b: jnp.where(take, a, b), out, out_h)
+                out = jax.lax.cond(
+                    (n % cfg.control_every) == 0,
+                    lambda: _evaluate_controller(ctrl, setup, t, z, held, ex0),
+                    lambda: out_h,
+                )
+            else:
+                out = _evaluate_controller(ctrl, setup, t, z, held, ex0)
             _, pos, dist = _closed_loop(setup, t, z, out, ex0)
             rec = _record(setup, t, z, out, pos, dist, ex0)
             xs = (pick(exb, slice(0, 2 * L, 2)), pick(exb, slice(1, 2 * L, 2)),
