@@ -82,6 +82,11 @@ class ScenarioContext:
     actuators: Any
     dt: float
     duration: float
+    #: actuator positions (Phi, delta_e) at t = 0, as measured
+    u0: Any = None
+    #: plant state derivative at t = 0 (9,), as measured (rate gyros, accelerometers,
+    #: air data): with ``initial.trim_of = "plant"`` it is zero
+    xdot0: Any = None
 
 
 class ControllerError(ValueError):

@@ -32,9 +32,13 @@ Two forms, chosen with the parameter ``form``:
     - gains (``WORKING_GAINS``): the loops reordered into a bandwidth hierarchy (Q fastest,
       h slowest) and the command filters made faster than the loops they feed.
 
-    Options off in both forms: ``smooth_compensator`` (sgn in (9) -> sg(.|eps_chi)) and
-    ``virtual_limits`` (magnitude limits before the filters); the ablation showed neither
-    helps here.
+    Options off in both forms: ``smooth_compensator`` (sgn in (9) -> sg(.|eps_chi)),
+    ``virtual_limits`` (magnitude limits before the filters) and ``disturbance_observer``
+    (not in the paper: one observer per channel estimates the lumped d_x of (4)-(5) from
+    the measured states, and each law cancels its estimate, + phi d_hat in its c). Measured
+    (docs/pfcc-diagnosis.md): the first two do not help here; the observer makes the runs
+    with the ±30 % uncertainty last 10 times longer (with the plant-trimmed start and the
+    plant-calibrated ganging) but the run without uncertainty fail earlier, at 35 s.
 
 Controller state (16): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
 Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi] and
@@ -44,7 +48,7 @@ robust-term estimates [vartheta_V, vartheta_h, vartheta_gamma, vartheta_alpha, v
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import jax
 import jax.numpy as jnp
@@ -54,6 +58,7 @@ from hfvlab.control.asymmetric_blf import asymmetric_blf
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
+from hfvlab.control.lumped_observer import channel_model, model_at, observer_rhs
 from hfvlab.control.signed_power import sg, signed_power
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 from hfvlab.vehicle.decomposition import (
@@ -79,6 +84,14 @@ PAPER_GAINS = dict(
     # by omega and tau2, iota2 by omega^2, i.e. the filter runs omega times faster
     filter_speed_gamma=1.0, filter_speed_alpha=1.0, filter_speed_Q=1.0,
     xi0=1.0, vartheta0=0.0,
+    # bandwidth of the lumped-disturbance observer of the working form [rad/s] (not in
+    # the paper; used only with the disturbance_observer switch)
+    observer_omega=5.0,
+    # initial estimates d_hat(0): "zero", or "measured": what the nominal model (4)-(5) misses
+    # of the measured state derivative at t = 0 (an observer that has run before t = 0)
+    observer_init="measured",
+    # channels whose d_hat the laws use, order V, h, gamma, alpha, Q
+    observer_channels=[True, True, True, True, True],
 )  # fmt: skip
 
 #: The changes the working form makes, each a switch that can be turned off alone.
@@ -91,7 +104,7 @@ SWITCHES = (
 )
 #: Further changes available as options, off in both forms (the ablation showed that they do
 #: not help on the paper scenario: docs/pfcc-diagnosis.md).
-OPTIONAL_SWITCHES = ("smooth_compensator", "virtual_limits")
+OPTIONAL_SWITCHES = ("smooth_compensator", "virtual_limits", "disturbance_observer")
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
@@ -166,6 +179,11 @@ class PFCCParams:
     zero_delay: float  # 1.0: one fixed-point pass through the actuators; 0.0: measured
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
+    # lumped-disturbance observer on: a static field (part of the compiled structure), so
+    # that the default, observer off, costs nothing
+    observer: bool = field(metadata=dict(static=True))
+    obs_omega: float  # observer bandwidth [rad/s] (control.lumped_observer)
+    obs_mask: jnp.ndarray  # (5,) 1.0 where the laws use d_hat
 
 
 class PFCC(AbstractController):
@@ -175,6 +193,8 @@ class PFCC(AbstractController):
         "gamma_d", "gamma_d_dot", "alpha_d", "alpha_d_dot", "Q_d", "Q_d_dot",
         "chi_gamma", "chi_alpha", "chi_Q", "xi_delta", "xi_Phi",
         "vartheta_V", "vartheta_h", "vartheta_gamma", "vartheta_alpha", "vartheta_Q",
+        "xhat_V", "xhat_h", "xhat_gamma", "xhat_alpha", "xhat_Q",
+        "dhat_V", "dhat_h", "dhat_gamma", "dhat_alpha", "dhat_Q",
     )  # fmt: skip
     diagnostic_names = ("gamma_cmd", "alpha_cmd", "Q_cmd", "Z_V", "Z_h", "Z_gamma", "Z_alpha",
                         "Z_Q")  # fmt: skip
@@ -245,16 +265,33 @@ class PFCC(AbstractController):
             zero_delay=1.0 if prm["zero_delay_feedback"] else 0.0,
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
+            observer=bool(prm["disturbance_observer"]),
+            obs_omega=prm["observer_omega"],
+            obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
         )  # fmt: skip
+        if len(prm["observer_channels"]) != 5:
+            raise ControllerError("observer_channels must have 5 entries (V, h, gamma, alpha, Q)")
+        if not prm["observer_omega"] > 0:
+            raise ControllerError(f"observer_omega must be positive (got {prm['observer_omega']})")
         x0 = jnp.asarray(ctx.x0)
         c0 = jnp.array([x0[2], 0.0, x0[3], 0.0, x0[4], 0.0, 0.0, 0.0, 0.0,
-                        prm["xi0"], prm["xi0"]] + [prm["vartheta0"]] * 5)  # fmt: skip
+                        prm["xi0"], prm["xi0"]] + [prm["vartheta0"]] * 5
+                       + list(x0[:5]) + [0.0] * 5)  # fmt: skip
         # The paper gives no initial filter state. The command filters start at the virtual
         # commands at t = 0 (evaluated outer to inner, each with the filter above it already
         # set), with zero derivative estimates: a filter started elsewhere steps at t = 0,
         # and its derivative estimate, divided by the small zeta_gamma^T g_gamma, kicks alpha.
-        sig = Signals(jnp.asarray(0.0), x0, ctx.trim0.inputs[0], ctx.trim0.inputs[1],
-                      ctx.ref0, ctx.env0)  # fmt: skip
+        u0 = ctx.trim0.inputs if ctx.u0 is None else ctx.u0
+        sig = Signals(jnp.asarray(0.0), x0, u0[0], u0[1], ctx.ref0, ctx.env0)
+        if prm["observer_init"] == "measured" and prm["disturbance_observer"]:
+            if ctx.xdot0 is None:
+                raise ControllerError("observer_init = 'measured' needs the measured x_dot(0)")
+            model0 = model_at(p, x0, u0[0], u0[1])
+            c0 = c0.at[21:26].set(jnp.asarray(ctx.xdot0)[:5] - model0)
+        elif prm["observer_init"] not in ("zero", "measured"):
+            raise ControllerError(
+                f"observer_init must be 'zero' or 'measured' (got {prm['observer_init']!r})"
+            )
         if prm["filter_init"] == "command":
             for k, name in enumerate(("gamma_cmd", "alpha_cmd", "Q_cmd")):
                 d = self.compute(sig, c0, cp).diagnostics
@@ -274,6 +311,7 @@ class PFCC(AbstractController):
         chi = c[6:9]
         xi_d, xi_P = c[9], c[10]
         th = c[11:16]  # vartheta_hat, order V, h, gamma, alpha, Q
+        xhat, dhat = c[16:21], c[21:26]  # observer states, order V, h, gamma, alpha, Q
 
         z = jnp.stack([V - r.V, h - r.h, gamma - gd, alpha - ad, Q - Qd])
         s = jnp.stack([z[0], z[1] - chi[0], z[2] - chi[1], z[3] - chi[2], z[4]])
@@ -283,8 +321,12 @@ class PFCC(AbstractController):
 
         # kappa_1 [Z]^p + kappa_2 psi(Z) + vartheta_hat phi sg(Z phi | eps) + varsigma, for all
         # five channels at once (order V, h, gamma, alpha, Q)
+        # disturbance_observer: + phi d_hat cancels the estimated lumped disturbance d_x, since
+        # every law (13) divides its c by phi g
         fb_all = (cp.k1 * signed_power(Z, cp.p) + cp.k2 * switching_term(Z, cp.q, cp.nu, cp.l)
                   + th * phi * sg(Z * phi, eps) + vs)  # fmt: skip
+        if cp.observer:
+            fb_all = fb_all + cp.obs_mask * phi * dhat
         fb = lambda i: fb_all[i]
 
         def law(c_, gain, Z_i, xi=1.0):
@@ -323,6 +365,8 @@ class PFCC(AbstractController):
         # velocity -> Phi_cmd
         u_V = fb(0) + phi[0] * fV - phi[0] * r.V_dot
         Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
+        Phi_m, de_m = sig.Phi, sig.delta_e  # positions seen by the observer
+        fV_m, fQ_m = fV, fQ
         if sig.actuate is not None:
             # zero_delay_feedback: f_V needs delta_e and f_Q needs Phi, which these very laws
             # command; one fixed-point pass with the positions the commands produce replaces
@@ -338,6 +382,17 @@ class PFCC(AbstractController):
             u_Q = u_Q + use * phi[4] * (fQ_new - fQ)
             Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
             delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
+            Phi_m, de_m, fV_m, fQ_m = Phi_now, de_now, fV_new, fQ_new
+
+        # disturbance_observer: x_hat_dot = model of (4)-(5) + d_hat + l1 (x - x_hat),
+        # d_hat_dot = l2 (x - x_hat), one per channel, on the nominal regressors and the
+        # actuator positions (so that the faults stay with the xi_hat adaptation of (14))
+        if cp.observer:
+            model = channel_model(V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga,
+                                  fQ_m + gq * de_m)  # fmt: skip
+            xhat_dot, dhat_dot = observer_rhs(x[:5], xhat, dhat, model, cp.obs_omega)
+        else:
+            xhat_dot = dhat_dot = jnp.zeros(5)
 
         # the three command filters (8) as one vector operation; the (optional) magnitude
         # limits act about 0 for gamma and Q and about the trim for alpha
@@ -365,7 +420,7 @@ class PFCC(AbstractController):
         th_dot = cp.rho_x * Z * phi * sg(Z * phi, eps) - cp.rho_x * cp.sigma_x * th
 
         c_dot = jnp.concatenate([f_filters, chi_dot, jnp.stack([xi_d_dot, xi_P_dot]),
-                                 th_dot])  # fmt: skip
+                                 th_dot, xhat_dot, dhat_dot])  # fmt: skip
         # both elevators receive the same command (13); delta_e = zeta_sum * delta when healthy
         delta_each = delta_cmd / cp.zeta_sum
         cmds = jnp.stack([delta_each, delta_each, Phi_cmd])

@@ -13,6 +13,8 @@ from pathlib import Path
 from hfvlab.control.base import AbstractController, ControllerError
 
 BUILTIN = {
+    "cicc": "hfvlab.control.cicc:CICC",
+    "ciuc": "hfvlab.control.ciuc:CIUC",
     "lqr": "hfvlab.control.lqr:LQR",
     "pfcc": "hfvlab.control.pfcc:PFCC",
 }

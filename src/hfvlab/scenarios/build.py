@@ -20,6 +20,7 @@ from hfvlab.reference.prefilter import StepPrefilter, reference_at
 from hfvlab.scenarios.load import ScenarioError
 from hfvlab.scenarios.schema import Scenario
 from hfvlab.sim.engine import SimConfig, SimSetup
+from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import COEFFICIENT_NAMES, get_vehicle
 from hfvlab.vehicle.trim import TrimError, trim
 
@@ -107,14 +108,30 @@ def build(
         tr = trim(nominal, ini.V, ini.h, check_region=False)
     except TrimError as e:
         raise ScenarioError(source, "initial", str(e)) from None
-    alpha = tr.alpha if ini.alpha_deg == "trim" else D(ini.alpha_deg)
-    eta = [tr.eta[0], 0.0, tr.eta[1], 0.0] if ini.eta == "trim" else list(ini.eta)
-    x0 = np.array([ini.V, ini.h, D(ini.gamma_deg), alpha, D(ini.Q_deg_s), *eta])
-
     key = jax.random.PRNGKey(sc.seed)
     k_noise, k_unc = jax.random.split(key)
     sigma = uncertainty_sigma(sc, k_unc)
     plant = apply_uncertainty(nominal, sigma) if sigma else nominal
+    if sigma and sc.uncertainty.ganging == "plant" and nominal.has_canard:
+        # the ganging linkage calibrated on the vehicle flown: the canard cancels the
+        # elevator lift of the perturbed plant (without it, independent draws of C_L^de and
+        # C_L^dc leave a residual elevator lift: docs/pfcc-diagnosis.md)
+        plant = plant.replace(k_ec=-plant.CL_de / plant.CL_dc)
+
+    # the initial trim: of the nominal vehicle, or of the plant this run flies
+    tr_x = tr
+    if ini.trim_of == "plant" and sigma:
+        try:
+            tr_x = trim(plant, ini.V, ini.h, check_region=False)
+        except TrimError as e:
+            raise ScenarioError(
+                source, "initial.trim_of", f"the perturbed plant has no trim here ({e})"
+            ) from None
+    alpha = tr_x.alpha if ini.alpha_deg == "trim" else D(ini.alpha_deg)
+    eta = [tr_x.eta[0], 0.0, tr_x.eta[1], 0.0] if ini.eta == "trim" else list(ini.eta)
+    x0 = np.array([ini.V, ini.h, D(ini.gamma_deg), alpha, D(ini.Q_deg_s), *eta])
+    u0 = np.asarray(tr_x.inputs, dtype=float)
+    xdot0 = np.asarray(rhs(0.0, jnp.asarray(x0), ganged_inputs(plant, u0[0], u0[1]), plant))
 
     a = sc.actuators
     act = ActuatorConfig(a.Phi_min, a.Phi_max, D(a.delta_max_deg), a.zeta_e1, a.zeta_e2)
@@ -128,7 +145,7 @@ def build(
 
     ctx = ScenarioContext(
         nominal=nominal, x0=x0, ref0=reference_at(pre, 0.0), env0=envelope_at(env, 0.0),
-        trim0=tr, actuators=act, dt=sc.dt, duration=sc.duration,
+        trim0=tr, actuators=act, dt=sc.dt, duration=sc.duration, u0=u0, xdot0=xdot0,
     )  # fmt: skip
     try:
         params = ctrl.resolve_params(sc.params_for(ctrl.name))
@@ -151,7 +168,7 @@ def build(
         noise=noise, noise_period=f64(gm.noise_period), gm_on=f64(1.0 if gm.enabled else 0.0),
         sin_on=f64(1.0 if sn.enabled else 0.0), sin_t_start=f64(sn.t_start),
         sin_amp_V=f64(sn.amp_V), sin_amp_h=f64(sn.amp_h), sin_omega=f64(sn.omega),
-        x0=f64(x0), u_held0=f64(tr.inputs), c0=f64(c0), cparams=cparams,
+        x0=f64(x0), u_held0=f64(u0), c0=f64(c0), cparams=cparams,
     )  # fmt: skip
     built = Built(sc, ctrl, cfg, setup, ctx, sigma)
     if check_initial:

@@ -28,6 +28,12 @@ class Initial(Strict):
     eta: list[float] | Literal["trim"] = Field(
         "trim", description="[eta1, eta1_dot, eta2, eta2_dot] or trim"
     )
+    trim_of: Literal["nominal", "plant"] = Field(
+        "nominal",
+        description='"trim" of the nominal vehicle, or of the plant the run flies (its '
+        "perturbed coefficients): the vehicle in steady level flight at t = 0, its actuators "
+        "at their trim positions",
+    )
 
     @field_validator("eta")
     @classmethod
@@ -145,6 +151,12 @@ class Uncertainty(Strict):
     coefficients: list[str] | Literal["all"] = Field(
         "all", description="coefficients sampled (names of hfvlab COEFFICIENT_NAMES)"
     )
+    ganging: Literal["nominal", "plant"] = Field(
+        "nominal",
+        description="canard ganging gain k_ec = -C_L^de / C_L^dc of the plant: from the nominal "
+        "coefficients, or from the plant's own (perturbed) ones, i.e. a linkage calibrated "
+        "on the vehicle flown, so that the canard cancels the elevator lift as (4)-(5) assume",
+    )
 
     @model_validator(mode="after")
     def _names(self):
@@ -191,6 +203,61 @@ class Envelopes(Strict):
     Q: Envelope = Field(default_factory=lambda: _env(0.05, 0.05, 0.1, 0.1))
 
 
+class FaultSampling(Strict):
+    """A fault drawn per run of a campaign (replaces the scenario's ``[faults]``): one
+    actuator, one kind, one onset. Remark 1 holds by construction (one faulty surface)."""
+
+    enabled: bool = Field(False, description="draw a fault for each run")
+    probability: float = Field(1.0, ge=0, le=1, description="chance that a run has a fault")
+    kinds: list[Literal["loss", "bias", "stuck"]] = Field(
+        default_factory=lambda: ["loss", "bias", "stuck"],
+        description="loss: sigma < 1, nu = 0; bias: sigma = 1, nu != 0; stuck: sigma = 0",
+    )
+    actuators: list[Literal["elevator1", "elevator2", "Phi"]] = Field(
+        default_factory=lambda: ["elevator1", "elevator2", "Phi"]
+    )
+    onset: tuple[float, float] = Field((50.0, 250.0), description="U(a, b) onset time [s]")
+    sigma: tuple[float, float] = Field((0.5, 0.9), description="U(a, b) effectiveness (loss)")
+    bias_deg: tuple[float, float] = Field((-2.0, 2.0), description="U(a, b) elevator bias [deg]")
+    bias_Phi: tuple[float, float] = Field((-0.1, 0.1), description="U(a, b) bias of Phi")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for name in ("onset", "sigma", "bias_deg", "bias_Phi"):
+            a, b = getattr(self, name)
+            if not a <= b:
+                raise ValueError(f"{name}: [{a}, {b}] is inverted")
+        if not (0.0 <= self.sigma[0] and self.sigma[1] <= 1.0):
+            raise ValueError(f"sigma: [{self.sigma[0]}, {self.sigma[1]}] must lie in [0, 1]")
+        if self.onset[0] < 0:
+            raise ValueError(f"onset: {self.onset[0]} must not be negative")
+        if self.enabled and (not self.kinds or not self.actuators):
+            raise ValueError("kinds and actuators must not be empty when enabled")
+        return self
+
+
+class MonteCarlo(Strict):
+    """What ``hfvlab montecarlo`` draws per run; run i has seed SeedSequence([seed, i])."""
+
+    uncertainty_bound: float = Field(0.3, ge=0, le=1, description="sigma_i ~ U(-b, b)")
+    coefficients: list[str] | Literal["all"] = Field(
+        "all", description="coefficients drawn (names of hfvlab COEFFICIENT_NAMES)"
+    )
+    noise: bool = Field(True, description="draw the disturbance noise per run (else seed 0's)")
+    settle_time: float = Field(50.0, ge=0, description="largest |z| is taken after this [s]")
+    fault: FaultSampling = Field(default_factory=FaultSampling)
+
+    @model_validator(mode="after")
+    def _names(self):
+        from hfvlab.vehicle.parameters import COEFFICIENT_NAMES
+
+        if self.coefficients != "all":
+            bad = sorted(set(self.coefficients) - set(COEFFICIENT_NAMES))
+            if bad:
+                raise ValueError(f"unknown coefficient(s) {', '.join(bad)}")
+        return self
+
+
 class ControllerSpec(Strict):
     """``controller = "pfcc"`` or a table ``[controller]`` with ``name`` and ``params``."""
 
@@ -213,6 +280,7 @@ class Scenario(Strict):
     disturbances: Disturbances = Field(default_factory=Disturbances)
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
     envelopes: Envelopes = Field(default_factory=Envelopes)
+    montecarlo: MonteCarlo = Field(default_factory=MonteCarlo)
     gains: dict[str, dict] = Field(
         default_factory=dict,
         description="gain tables per controller, [gains.NAME]; [controller.params] overrides "

@@ -1,0 +1,286 @@
+"""Conventional command-filtered backstepping on (4)-(5): the common part of CICC and CIUC.
+
+Both comparison controllers of the paper are infinite-time (asymptotic) designs on the same
+decomposition, chain and actuators as PFCC:
+
+* command filters: the filter (8) with p1 = q1 = 1, i.e. the linear filter
+  x1_dot = x2 - a1 (x1 - x_c), x2_dot = -a2 (x1 - x_c), producing gamma_d, alpha_d, Q_d and
+  their derivatives;
+* compensators: (9) with c2 = l = 0, i.e. the linear compensating signals of conventional
+  command-filtered backstepping, chi_dot = -c chi + g (x_d - x_cmd + chi_next);
+* compensated errors s_x as in PFCC: s_V = z_V, s_h = z_h - chi_gamma, s_gamma = z_gamma -
+  chi_alpha, s_alpha = z_alpha - chi_Q, s_Q = z_Q;
+* each law inverts its channel of (4)-(5) with the nominal coefficients for the error
+  dynamics  s_x_dot = -k_x s_x + tau_x - (cross term of the channel above):
+
+      gamma_cmd = (h_r_dot - c_gamma chi_gamma - d_h + sdot_h) / V
+      alpha_cmd = (gamma_d_dot - zeta_g^T f_g - c_alpha chi_alpha - d_gamma + sdot_gamma)
+                  / (zeta_g^T g_g)
+      Q_cmd     = (alpha_d_dot - zeta_a^T f_a - c_Q chi_Q - d_alpha + sdot_alpha) / (zeta_a^T g_a)
+      delta_e   = (Q_d_dot - zeta_Q^T f_Q - d_Q + sdot_Q) / (zeta_Q^T g_Q)
+      Phi       = (V_r_dot - zeta_V^T f_V - d_V + sdot_V) / (zeta_V^T g_V)
+
+  with the cross terms of a barrier function B_x(s_x) per channel, dB/ds = mu_x s_x:
+  - w_h mu_h V s_h / mu_gamma in sdot_gamma, - mu_gamma g_g s_gamma / mu_alpha in sdot_alpha,
+  - mu_alpha g_a s_alpha / mu_Q in sdot_Q (w_h = 1 / V0^2, the same weighting of the altitude
+  channel as PFCC's working form), so that the Lyapunov function sum B_x decreases;
+* d_x is the estimate of the lumped disturbance: the observer of
+  :mod:`hfvlab.control.lumped_observer` if ``disturbance_observer`` is on (off by default,
+  as in PFCC), plus the adaptive estimate of CIUC;
+* both elevators receive the same command delta_e / (zeta_e1 + zeta_e2), and f_V, f_Q are
+  evaluated at the positions the commands produce (PFCC's ``zero_delay_feedback``).
+
+There is no fault adaptation (the conventional designs of [32] and [15] have none).
+Subclasses choose the barrier: :mod:`hfvlab.control.cicc` (Tee and Ge's log BLF) and
+:mod:`hfvlab.control.ciuc` (none, with adaptive compensation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+
+from hfvlab._small import small_dot as _dot
+from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
+from hfvlab.control.compensator import compensating_dynamics
+from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
+from hfvlab.control.lumped_observer import channel_model, model_at, observer_rhs
+from hfvlab.vehicle.decomposition import (
+    alpha_regressors,
+    gamma_regressors,
+    pitch_regressors,
+    velocity_regressors,
+)
+from hfvlab.vehicle.parameters import VehicleParams
+
+CHANNELS = ("V", "h", "gamma", "alpha", "Q")
+FILTERS = ("gamma", "alpha", "Q")
+
+
+def fair_gains(pfcc: dict) -> dict:
+    """The written procedure that gives CICC and CIUC their gains from PFCC's (docs/cicc.md):
+    the same linearised closed loop per channel.
+
+    * k_x = slope at Z = 0 of PFCC's feedback kappa_1 [Z]^p + kappa_2 psi(Z): since p > 1
+      the first term has zero slope, and psi = sum l_i Z^i nu^(q - i) near 0 has slope
+      l_1 nu^(q - 1), so k_x = kappa_x2 l_1 nu^(q - 1);
+    * command filters: the linearisation of (8) at unit error, a1 = (tau1 + iota1) w,
+      a2 = (tau2 + iota2) w^2 with PFCC's filter speed w per filter;
+    * compensator gains c_{z,1}; observer switch and bandwidth as PFCC's.
+    """
+    from hfvlab.control.switching_term import switching_coefficients
+
+    l1 = float(switching_coefficients(pfcc["q"], 2)[0])
+    slope = l1 * pfcc["nu"] ** (pfcc["q"] - 1.0)
+    out = {f"k_{x}": float(pfcc[f"kappa_{x}2"] * slope) for x in CHANNELS}
+    for f in FILTERS:
+        w = pfcc[f"filter_speed_{f}"]
+        out[f"a1_{f}"] = float((pfcc["tau1"] + pfcc["iota1"]) * w)
+        out[f"a2_{f}"] = float((pfcc["tau2"] + pfcc["iota2"]) * w**2)
+        out[f"c_{f}"] = float(pfcc[f"c1_{f}"])
+    out["disturbance_observer"] = bool(pfcc["disturbance_observer"])
+    out["observer_omega"] = float(pfcc["observer_omega"])
+    return out
+
+
+def _default_fair() -> dict:
+    from hfvlab.control.pfcc import PFCC
+
+    p = PFCC()
+    return fair_gains(p.resolve_params({}))
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class ConventionalParams:
+    nominal: VehicleParams
+    k: jnp.ndarray  # (5,) error-dynamics rates [1/s], order V, h, gamma, alpha, Q
+    filt: FilterGains  # (3,) arrays, p1 = q1 = 1
+    c: jnp.ndarray  # (3,) compensator gains
+    w_h: float
+    zeta_sum: float
+    observer: bool = field(metadata=dict(static=True))  # static: off costs nothing
+    obs_omega: float = 5.0
+    gamma_a: jnp.ndarray = None  # (5,) adaptation rates of CIUC [1/s^2]; zeros for CICC
+    sigma_a: float = 0.0  # leakage of the adaptive estimates [1/s]
+    side: jnp.ndarray = None  # (5,) CICC: 1.0 where the symmetric bound is k_H, 0.0 where k_L
+
+
+class ConventionalBackstepping(AbstractController):
+    """Common part of CICC and CIUC; subclasses set ``barrier`` and ``adaptive``."""
+
+    uses_barrier = False
+    #: "log": Tee and Ge's symmetric log BLF; "none": quadratic (no barrier)
+    barrier = "none"
+    #: adaptive estimates of the lumped uncertainty (CIUC)
+    adaptive = False
+
+    @property
+    def state_names(self):
+        names = ["gamma_d", "gamma_d_dot", "alpha_d", "alpha_d_dot", "Q_d", "Q_d_dot",
+                 "chi_gamma", "chi_alpha", "chi_Q"]  # fmt: skip
+        if self.adaptive:
+            names += [f"theta_{x}" for x in CHANNELS]
+        names += [f"xhat_{x}" for x in CHANNELS] + [f"dhat_{x}" for x in CHANNELS]
+        return tuple(names)
+
+    diagnostic_names = ("gamma_cmd", "alpha_cmd", "Q_cmd")
+
+    def default_params(self) -> dict:
+        out = _default_fair()
+        # the filters start at the measured states, so z_gamma(0) = z_alpha(0) = z_Q(0) = 0
+        out["filter_init"] = "state"
+        if self.adaptive:
+            out["adaptation"] = "critical"  # Gamma_x = k_x^2 / 4, or a number for all
+            out["sigma_a"] = 0.01
+        return out
+
+    def init(self, ctx, prm: dict):
+        for x in CHANNELS:
+            if not prm[f"k_{x}"] > 0:
+                raise ControllerError(f"k_{x} must be positive (got {prm[f'k_{x}']})")
+        for f in FILTERS:
+            if not (prm[f"a1_{f}"] > 0 and prm[f"a2_{f}"] > 0):
+                raise ControllerError(f"a1_{f}, a2_{f} must be positive (a Hurwitz filter)")
+        if not prm["observer_omega"] > 0:
+            raise ControllerError(f"observer_omega must be positive (got {prm['observer_omega']})")
+        k = jnp.array([prm[f"k_{x}"] for x in CHANNELS])
+        if self.adaptive:
+            a = prm["adaptation"]
+            if a == "critical":
+                gamma_a = k**2 / 4.0  # s^2 + k s + Gamma: a double pole at -k/2
+            elif isinstance(a, int | float) and a > 0:
+                gamma_a = jnp.full(5, float(a))
+            else:
+                raise ControllerError(f"adaptation must be 'critical' or a positive number "
+                                      f"(got {a!r})")  # fmt: skip
+            sigma_a = float(prm["sigma_a"])
+        else:
+            gamma_a, sigma_a = jnp.zeros(5), 0.0
+        arr = lambda key: jnp.array([prm[f"{key}_{f}"] for f in FILTERS])
+        cp = ConventionalParams(
+            nominal=ctx.nominal, k=k,
+            filt=FilterGains(arr("a1"), arr("a2"), jnp.zeros(3), jnp.zeros(3), 1.0, 1.0),
+            c=arr("c"), w_h=1.0 / float(ctx.x0[0]) ** 2,
+            zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
+            observer=bool(prm["disturbance_observer"]),
+            obs_omega=float(prm["observer_omega"]), gamma_a=gamma_a, sigma_a=sigma_a,
+            side=self.bound_sides(ctx),
+        )  # fmt: skip
+        x0 = jnp.asarray(ctx.x0)
+        n_theta = 5 if self.adaptive else 0
+        c0 = jnp.concatenate([jnp.array([x0[2], 0.0, x0[3], 0.0, x0[4], 0.0, 0.0, 0.0, 0.0]),
+                              jnp.zeros(n_theta), x0[:5], jnp.zeros(5)])  # fmt: skip
+        u0 = ctx.trim0.inputs if ctx.u0 is None else ctx.u0
+        if cp.observer and ctx.xdot0 is not None:
+            # as PFCC's observer_init = "measured": an observer that has run before t = 0
+            i0 = 9 + n_theta + 5
+            c0 = c0.at[i0 : i0 + 5].set(
+                jnp.asarray(ctx.xdot0)[:5] - model_at(ctx.nominal, x0, u0[0], u0[1])
+            )
+        sig = Signals(jnp.asarray(0.0), x0, u0[0], u0[1], ctx.ref0, ctx.env0)
+        if prm["filter_init"] == "command":
+            # filters start at the virtual commands at t = 0 (outer to inner), as PFCC's
+            for j, name in enumerate(("gamma_cmd", "alpha_cmd", "Q_cmd")):
+                c0 = c0.at[2 * j].set(self.compute(sig, c0, cp).diagnostics[name])
+        elif prm["filter_init"] != "state":
+            raise ControllerError(
+                f"filter_init must be 'command' or 'state' (got {prm['filter_init']!r})"
+            )
+        return cp, c0
+
+    def bound_sides(self, ctx):
+        """(5,) which side of the envelope a symmetric barrier uses (1: k_H, 0: k_L)."""
+        return jnp.ones(5)
+
+    def barrier_terms(self, s, env, cp):
+        """(mu (5,), tau (5,)): dB/ds = mu s, and the term tau added to s_dot for a
+        time-varying bound. Quadratic B = s^2 / 2: mu = 1, tau = 0."""
+        return jnp.ones_like(s), jnp.zeros_like(s)
+
+    def compute(self, sig: Signals, c, cp: ConventionalParams) -> ControlOutput:
+        x, r = sig.x, sig.ref
+        nom = cp.nominal
+        V, h, gamma, alpha, Q = x[0], x[1], x[2], x[3], x[4]
+        gd, gd_dot, ad, ad_dot, Qd, Qd_dot = c[0], c[1], c[2], c[3], c[4], c[5]
+        chi = c[6:9]
+        n_theta = 5 if self.adaptive else 0
+        theta = c[9 : 9 + n_theta] if self.adaptive else jnp.zeros(5)
+        xhat, dhat_obs = c[9 + n_theta : 14 + n_theta], c[14 + n_theta : 19 + n_theta]
+        dhat = dhat_obs + theta if cp.observer else theta
+
+        z = jnp.stack([V - r.V, h - r.h, gamma - gd, alpha - ad, Q - Qd])
+        s = jnp.stack([z[0], z[1] - chi[0], z[2] - chi[1], z[3] - chi[2], z[4]])
+        mu, tau = self.barrier_terms(s, sig.env, cp)
+
+        rv = velocity_regressors(nom, x, sig.delta_e)
+        rg, ra = gamma_regressors(nom, x), alpha_regressors(nom, x)
+        rq = pitch_regressors(nom, x, sig.Phi)
+        gg, ga = _dot(rg.zeta, rg.g), _dot(ra.zeta, ra.g)
+        gq, gv = _dot(rq.zeta, rq.g), _dot(rv.zeta, rv.g)
+        fV, fQ = _dot(rv.zeta, rv.f), _dot(rq.zeta, rq.f)
+
+        sdot = -cp.k * s + tau
+        sdot = sdot.at[2].add(-cp.w_h * mu[1] * V * s[1] / mu[2])
+        sdot = sdot.at[3].add(-mu[2] * gg * s[2] / mu[3])
+        sdot = sdot.at[4].add(-mu[3] * ga * s[3] / mu[4])
+
+        gamma_cmd = (r.h_dot - cp.c[0] * chi[0] - dhat[1] + sdot[1]) / V
+        alpha_cmd = (gd_dot - _dot(rg.zeta, rg.f) - cp.c[1] * chi[1] - dhat[2] + sdot[2]) / gg
+        Q_cmd = (ad_dot - _dot(ra.zeta, ra.f) - cp.c[2] * chi[2] - dhat[3] + sdot[3]) / ga
+        rest_Q = Qd_dot - dhat[4] + sdot[4]
+        rest_V = r.V_dot - dhat[0] + sdot[0]
+        delta = (rest_Q - fQ) / gq
+        Phi_cmd = (rest_V - fV) / gv
+        Phi_m, de_m, fV_m, fQ_m = sig.Phi, sig.delta_e, fV, fQ
+        if sig.actuate is not None:
+            # f_V needs delta_e and f_Q needs Phi: one fixed-point pass through the actuators
+            Phi_m, de_m = sig.actuate(
+                jnp.stack([delta / cp.zeta_sum, delta / cp.zeta_sum, Phi_cmd])
+            )
+            fV_m = _dot(rv.zeta, velocity_regressors(nom, x, de_m).f)
+            fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
+            delta = (rest_Q - fQ_m) / gq
+            Phi_cmd = (rest_V - fV_m) / gv
+
+        cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_cmd])
+        f_filters = fixed_time_filter(jnp.stack([c[0:6:2], c[1:6:2]]), cmd, cp.filt)
+        f_filters = f_filters.T.reshape(-1)
+        zeros = jnp.zeros(3)
+        chi_dot = compensating_dynamics(
+            chi, (cp.c, zeros, zeros), jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd]),
+            jnp.stack([V, gg, ga]),
+        )  # fmt: skip
+        if cp.observer:
+            model = channel_model(V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga,
+                                  fQ_m + gq * de_m)  # fmt: skip
+            xhat_dot, dhat_dot = observer_rhs(x[:5], xhat, dhat_obs, model, cp.obs_omega)
+        else:
+            xhat_dot = dhat_dot = jnp.zeros(5)
+        parts = [f_filters, chi_dot]
+        if self.adaptive:
+            # gradient of sum B_x + theta_tilde^2 / (2 Gamma):
+            # theta_dot = Gamma (mu s - sigma theta)
+            parts.append(cp.gamma_a * (mu * s - cp.sigma_a * theta))
+        parts += [xhat_dot, dhat_dot]
+        each = delta / cp.zeta_sum
+        diag = {"gamma_cmd": gamma_cmd, "alpha_cmd": alpha_cmd, "Q_cmd": Q_cmd}
+        return ControlOutput(jnp.stack([each, each, Phi_cmd]), jnp.concatenate(parts), z, s,
+                             diag)  # fmt: skip
+
+
+def print_fair_gains(scenario_path: str) -> None:
+    """Print the [gains.cicc] / [gains.ciuc] tables that :func:`fair_gains` gives for the
+    PFCC gains of a scenario (to paste into the scenario file)."""
+    from hfvlab.control.pfcc import PFCC
+    from hfvlab.scenarios.load import load_scenario
+
+    sc = load_scenario(scenario_path)
+    g = fair_gains(PFCC().resolve_params(sc.params_for("pfcc")))
+    val = lambda v: str(v).lower() if isinstance(v, bool) else repr(v)
+    for name in ("cicc", "ciuc"):
+        print(f"[gains.{name}]")
+        for k, v in g.items():
+            print(f"{k} = {val(v)}")

@@ -1,0 +1,47 @@
+"""An observer of the lumped disturbances d_x of (4)-(5), one per channel (not in the paper).
+
+For each x in (V, h, gamma, alpha, Q), with m_x the nominal right-hand side of (4)-(5) at
+the measured state and actuator positions:
+
+    x_hat_dot = m_x + d_hat + l1 (x - x_hat),    d_hat_dot = l2 (x - x_hat),
+
+a second-order extended-state observer with both poles at -omega (l1 = 2 omega,
+l2 = omega^2): d_hat follows a constant d_x with the dynamics omega^2 / (s + omega)^2.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from hfvlab._small import small_dot as _dot
+from hfvlab.vehicle.decomposition import (
+    alpha_regressors,
+    gamma_regressors,
+    pitch_regressors,
+    velocity_regressors,
+)
+
+
+def channel_model(V, gamma, alpha, Q, Vdot, rg, gg, ra, ga, Qdot):
+    """m_x (5,): V_dot, h_dot = V gamma (the approximation of (5)), gamma_dot, alpha_dot,
+    Q_dot, from the regressors of the gamma and alpha channels and the given V_dot, Q_dot."""
+    return jnp.stack([Vdot, V * gamma, _dot(rg.zeta, rg.f) + gg * alpha,
+                      _dot(ra.zeta, ra.f) + ga * Q, Qdot])  # fmt: skip
+
+
+def model_at(nominal, x, Phi, delta_e):
+    """m_x (5,) of the nominal vehicle at state x and actuator positions (Phi, delta_e)."""
+    rv = velocity_regressors(nominal, x, delta_e)
+    rg, ra = gamma_regressors(nominal, x), alpha_regressors(nominal, x)
+    rq = pitch_regressors(nominal, x, Phi)
+    return channel_model(
+        x[0], x[2], x[3], x[4], _dot(rv.zeta, rv.f) + _dot(rv.zeta, rv.g) * Phi, rg,
+        _dot(rg.zeta, rg.g), ra, _dot(ra.zeta, ra.g),
+        _dot(rq.zeta, rq.f) + _dot(rq.zeta, rq.g) * delta_e,
+    )  # fmt: skip
+
+
+def observer_rhs(x5, xhat, dhat, model, omega):
+    """(x_hat_dot, d_hat_dot) (5,) each."""
+    e = x5 - xhat
+    return model + dhat + 2.0 * omega * e, omega**2 * e
