@@ -18,9 +18,7 @@ demo: install
 	$(BIN)/hfvlab trim --vehicle parker2007 --V 7700 --h 85000
 	$(BIN)/hfvlab fixed-time --out results/fixed_time
 	$(BIN)/hfvlab bounds scenarios/paper.toml
-	$(BIN)/hfvlab run scenarios/paper.toml --controller pfcc --out results/paper/working --plot
-	$(BIN)/hfvlab run scenarios/paper.toml --controller pfcc --out results/paper/printed \
-		--set 'gains.pfcc.form="printed"' --plot
+	$(BIN)/hfvlab reproduce --out results/paper
 	$(BIN)/hfvlab run scenarios/paper.toml --controller lqr --out results/paper/lqr --plot
 
 test: install
@@ -33,6 +31,8 @@ lint: install
 
 bench: install
 	$(BIN)/python benchmarks/engine.py
+	$(BIN)/python benchmarks/study.py
+	$(BIN)/python benchmarks/montecarlo.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .ruff_cache

@@ -288,6 +288,149 @@ def ablation(
     typer.echo(md)
 
 
+@app.command()
+def reproduce(
+    out: Annotated[str, typer.Option(help="output directory")] = "results/paper",
+    scenario: Annotated[str, typer.Option(help="scenario TOML file")] = "scenarios/paper.toml",
+    overrides: Overrides = None,
+) -> None:
+    """The paper's study: PFCC, CICC, CIUC on the paper scenario; Figures 3-5, Tables 3-4."""
+    import time
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from hfvlab.analysis.study import run_study, write_study
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    console = Console(stderr=True)
+    t0 = time.perf_counter()
+    with console.status("study") as status:
+        try:
+            runs = run_study(sc, scenario, progress=lambda m: status.update(f"study: {m}"))
+        except ScenarioError as e:
+            fail(str(e))
+        status.update("study: figures, tables, report")
+        report = write_study(Path(out), runs, sc, scenario, time.perf_counter() - t0)
+    for r in runs:
+        ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
+              if r.row["status"] != "ok" else "")  # fmt: skip
+        typer.echo(f"{r.case:>5} {r.label:<13} {r.row['status']}{ev}")
+    typer.echo(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
+
+
+@app.command()
+def montecarlo(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    runs: Annotated[int, typer.Option(help="number of runs N")] = 64,
+    controllers: Annotated[str, typer.Option(help="comma-separated names or file.py:Class")] = (
+        "pfcc"
+    ),
+    seed: Annotated[int, typer.Option(help="master seed S (run i: SeedSequence([S, i]))")] = 0,
+    batch: Annotated[int, typer.Option(help="runs per vmap batch B")] = 16,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Dask scheduler address; default: a LocalCluster on all cores; "
+            "'inline': in this process, without Dask"
+        ),
+    ] = None,  # fmt: skip
+    out: Annotated[str, typer.Option(help="campaign directory")] = "results/montecarlo",
+    resume: Annotated[bool, typer.Option("--resume", help="complete a stopped campaign")] = False,
+    overrides: Overrides = None,
+) -> None:
+    """Monte Carlo campaign: N runs per controller, resumable; writes DIR/runs.csv, summary."""
+    from pathlib import Path
+
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )  # fmt: skip
+
+    from hfvlab.campaign.campaign import CampaignError, CampaignSpec, RateMeter, run_campaign
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.campaign.summary import write_summary
+
+    sc = _load(scenario, overrides)
+    names = tuple(c.strip() for c in controllers.split(",") if c.strip())
+    try:
+        # a batch never needs more members than runs: padding would only cost time
+        spec = CampaignSpec(runs, names, seed, min(batch, max(runs, 1)))
+    except CampaignError as e:
+        fail(str(e))
+    # refuse a broken controller or scenario before anything is written
+    run0, _ = run_scenario(sc, seed, 0)
+    for c in names:
+        _build(run0, c, scenario)
+    meter = RateMeter()
+    cols = (TextColumn("[bold]montecarlo"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]} runs/s"), TimeElapsedColumn(),
+            TextColumn("left"), TimeRemainingColumn())  # fmt: skip
+    with Progress(*cols, transient=False) as bar:
+        task = bar.add_task("runs", total=spec.runs * len(names), rate="-")
+
+        def on_progress(done, total):
+            r = meter.rate(done)
+            bar.update(task, completed=done, rate=f"{r:.2f}" if r else "-")
+
+        try:
+            rows = run_campaign(Path(out), sc, spec, scheduler, resume, on_progress)
+        except CampaignError as e:
+            fail(str(e))
+    md = write_summary(Path(out), rows, spec, sc.vehicle, scenario)
+    typer.echo(f"{len(rows)} rows in {Path(out) / 'runs.csv'}; summary: {md}")
+
+
+@app.command()
+def replay(
+    campaign: Annotated[str, typer.Argument(help="campaign directory")],
+    run: Annotated[int, typer.Option("--run", help="run index K")],
+    controller: Annotated[str | None, typer.Option(help="default: the campaign's first")] = None,
+    out: Annotated[str | None, typer.Option(help="output directory (default DIR/replay)")] = None,
+) -> None:
+    """Rerun run K of a campaign and write OUT/<controller>.nc as ``hfvlab run`` does."""
+    from pathlib import Path
+
+    import jax
+
+    from hfvlab.campaign.campaign import CampaignError, load_campaign
+    from hfvlab.campaign.execute import build_runs, simulate_padded
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.scenarios.load import ScenarioError, scenario_to_toml
+    from hfvlab.sim.solution import summary, to_dataset, write_atomic
+    from hfvlab.vehicle.parameters import provenance_note
+
+    try:
+        sc, spec = load_campaign(Path(campaign))
+    except (CampaignError, ScenarioError) as e:
+        fail(str(e))
+    if not 0 <= run < spec.runs:
+        fail(f"--run: {run} is not a run of this campaign (0 to {spec.runs - 1})")
+    name = controller or spec.controllers[0]
+    run_sc, drawn = run_scenario(sc, spec.seed, run)
+    try:
+        _, [(b, _)] = build_runs(scenario_to_toml(sc), name, [run], spec.seed)
+    except ScenarioError as e:
+        fail(str(e))
+    recs, st = simulate_padded([b], spec.batch)  # the campaign's kernel: identical numbers
+    recs, st = jax.tree_util.tree_map(lambda a: a[0], (recs, st))
+    ds = to_dataset(
+        recs, st, b.controller, scenario_to_toml(run_sc),
+        extra_attrs={"vehicle_provenance": provenance_note(sc.vehicle), "campaign": campaign,
+                     "campaign_run": run, "campaign_seed": spec.seed,
+                     "uncertainty": str(b.uncertainty)},
+    )  # fmt: skip
+    path = write_atomic(ds, Path(out or Path(campaign) / "replay") / f"{b.controller.name}.nc")
+    s = summary(ds)
+    typer.echo(f"run {run} (seed {drawn['seed']}), {name}: status {s['status']}; "
+               f"IAE V = {s['iae_V']:.6g}, h = {s['iae_h']:.6g}; written {path}")  # fmt: skip
+
+
 def main() -> None:  # pragma: no cover - console entry for python -m
     app()
 

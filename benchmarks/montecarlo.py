@@ -1,0 +1,93 @@
+"""Monte Carlo throughput: runs per minute for N = 1, 16, 64, 256 PFCC runs of the paper
+scenario (300 s, dt = 1 ms), the per-run cost relative to one single run, and peak memory.
+
+Campaigns run through one LocalCluster (a worker per core) kept for all N, so that the
+workers compile once; the first campaign's time includes that compile. The single run is
+``hfvlab.sim.engine.simulate`` in this process, after its compile. Peak memory is the largest
+resident set of each worker (ru_maxrss) and of this process. Prints its figures; not a test.
+
+Run: .venv/bin/python benchmarks/montecarlo.py [--sizes 1,16,64,256] [--batch 16]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+
+import hfvlab  # noqa: F401
+from hfvlab.campaign.campaign import CampaignSpec, run_campaign
+from hfvlab.scenarios.build import build
+from hfvlab.scenarios.load import load_scenario
+from hfvlab.sim.engine import simulate
+
+
+def _maxrss_mib():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scenario", default="scenarios/paper.toml")
+    ap.add_argument("--controller", default="pfcc")
+    ap.add_argument("--sizes", default="1,16,64,256")
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--duration", type=float, default=None, help="override the duration [s]")
+    a = ap.parse_args()
+    sets = [f"duration={a.duration}"] if a.duration else []
+    sc = load_scenario(a.scenario, sets)
+
+    b = build(sc, a.controller, a.scenario)
+    jax.block_until_ready(simulate(b.controller, b.config, b.setup))  # compile
+    t0 = time.perf_counter()
+    jax.block_until_ready(simulate(b.controller, b.config, b.setup))
+    single = time.perf_counter() - t0
+    print(
+        f"machine: {os.cpu_count()} cores; scenario {a.scenario}, {sc.duration:g} s at "
+        f"dt = {sc.dt:g} s, controller {a.controller}"
+    )
+    print(f"single run (this process, compiled): {single:.2f} s")
+
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
+                           dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
+    client = Client(cluster)
+    print(
+        f"{'N':>5} {'batch':>5} {'wall [s]':>9} {'runs/min':>9} {'per run [s]':>11} "
+        f"{'vs single':>9}"
+    )
+    try:
+        for n in [int(x) for x in a.sizes.split(",")]:
+            spec = CampaignSpec(n, (a.controller,), 0, min(a.batch, n))
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                run_campaign(Path(d) / "mc", sc, spec, scheduler=cluster.scheduler_address)
+                wall = time.perf_counter() - t0
+            print(
+                f"{n:>5} {spec.batch:>5} {wall:>9.1f} {60 * n / wall:>9.1f} {wall / n:>11.2f} "
+                f"{wall / n / single:>9.2f}",
+                flush=True,
+            )
+        peaks = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+        for w, m in peaks.items():
+            print(f"peak memory, worker {w}: {m:.0f} MiB")
+    finally:
+        client.close()
+        cluster.close()
+    print(f"peak memory, this process: {_maxrss_mib():.0f} MiB")
+    print(
+        "per-run cost 'vs single' counts the whole campaign (scheduling, compile in the "
+        "first, metrics, CSV) per run, on all cores, against one compiled single run"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,218 @@
+"""The paper's simulation study (§5, Figures 3-5, Tables 3-4) from one call.
+
+Runs the paper scenario with PFCC (working form, and the printed form for the record), CICC
+and CIUC, and the same scenario without the aerodynamic uncertainty and the disturbances
+(faults kept) as a second, easier case, one vmap batch per controller. Writes the run files,
+the figures, the tables (CSV and Markdown with the published values beside), and report.md.
+
+Metrics are taken up to each run's first event (an envelope left or violated, or
+divergence), as in ``hfvlab montecarlo``: after it the barrier functions are undefined and a
+diverged state is frozen. The tables give the time over which each metric was taken.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from hfvlab._io import write_text_atomic
+from hfvlab.campaign.rows import metrics, status_fields
+from hfvlab.scenarios.build import build
+from hfvlab.scenarios.load import apply_override, scenario_to_toml, validate
+from hfvlab.scenarios.schema import Scenario
+from hfvlab.sim.engine import simulate_batch, stack_setups
+from hfvlab.sim.solution import to_dataset, write_atomic
+from hfvlab.vehicle.parameters import provenance_note
+
+#: Table 3 and Table 4 of the paper (published values)
+PAPER_TABLE3 = {
+    "cicc": (0.8765, 0.0089, 20.5314, 0.2366),
+    "ciuc": (1.0239, 0.0120, 23.7392, 0.3468),
+    "pfcc": (0.4325, 0.0045, 19.0240, 0.1980),
+}
+PAPER_TABLE4 = {
+    "cicc": (0.4341, 11.4876, 0.0554, 1.4783),
+    "ciuc": (0.4139, 10.5788, 0.0423, 1.3442),
+    "pfcc": (0.3837, 9.3749, 0.0357, 1.2762),
+}
+T3 = ("iae_V", "rmse_V", "iae_h", "rmse_h")
+T4 = ("maca_Phi", "maca_delta_e", "maca_Phi_dot", "maca_delta_e_dot")
+CONTROLLERS = ("pfcc", "cicc", "ciuc")
+QUIET = ("uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
+         "disturbances.sinusoid.enabled=false")  # fmt: skip
+
+
+@dataclass
+class StudyRun:
+    case: str  # "paper" or "quiet"
+    label: str  # "pfcc", "pfcc-printed", "cicc", "ciuc"
+    ds: object  # xarray Dataset
+    row: dict  # status and metrics
+
+
+def variant(sc: Scenario, sets: list[str], source: str) -> Scenario:
+    doc = sc.model_dump(mode="python")
+    for s in sets:
+        k, v = s.split("=", 1)
+        import tomllib
+
+        apply_override(doc, k, tomllib.loads(f"v = {v}")["v"])
+    return validate(doc, source)
+
+
+def run_study(sc: Scenario, source: str, progress=None) -> list[StudyRun]:
+    """All runs of the study; ``progress(message)`` is called before each batch."""
+    quiet = variant(sc, list(QUIET), source)
+    plan = [
+        ("pfcc", [("paper", "pfcc", sc), ("paper", "pfcc-printed", variant(
+            sc, ['gains.pfcc.form="printed"'], source)), ("quiet", "pfcc", quiet)]),
+        ("cicc", [("paper", "cicc", sc), ("quiet", "cicc", quiet)]),
+        ("ciuc", [("paper", "ciuc", sc), ("quiet", "ciuc", quiet)]),
+    ]  # fmt: skip
+    out = []
+    for ctrl, members in plan:
+        if progress:
+            names = ", ".join(f"{m[1]}/{m[0]}" for m in members)
+            progress(f"{ctrl}: {len(members)} runs of {sc.duration:g} s ({names})")
+        builts = [build(m[2], ctrl, source) for m in members]
+        recs, st = simulate_batch(builts[0].controller, builts[0].config,
+                                  stack_setups([b.setup for b in builts]))  # fmt: skip
+        for i, ((case, label, msc), b) in enumerate(zip(members, builts, strict=True)):
+            row = {"controller": label, **status_fields(st, i)}
+            row.update(metrics(recs, i, row["event_time"], msc.montecarlo.settle_time))
+            ds = to_dataset(recs, st, b.controller, scenario_to_toml(msc), index=i,
+                            extra_attrs={"vehicle_provenance": provenance_note(msc.vehicle),
+                                         "case": case, "label": label,
+                                         "uncertainty": str(b.uncertainty)})  # fmt: skip
+            out.append(StudyRun(case, label, ds, row))
+    return out
+
+
+def _f(v, spec=".4g"):
+    return "n/a" if not math.isfinite(v) else format(v, spec)
+
+
+def table_csv(runs: list[StudyRun], case: str, cols) -> str:
+    lines = ["controller," + ",".join(cols)]
+    for c in CONTROLLERS:
+        r = next(x.row for x in runs if x.case == case and x.label == c)
+        lines.append(c + "," + ",".join(repr(float(r[k])) for k in cols))
+    return "\n".join(lines) + "\n"
+
+
+def table_md(runs: list[StudyRun], case: str, cols, paper: dict, units: list[str]) -> str:
+    head = ["controller", "status", "metrics over [s]"]
+    head += [f"{k} [{u}] (hfvlab / paper)" for k, u in zip(cols, units, strict=True)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for c in CONTROLLERS:
+        r = next(x.row for x in runs if x.case == case and x.label == c)
+        st = r["status"] + (f" ({r['event_state'] or 'state'} at {r['event_time']:.3f} s)"
+                            if math.isfinite(r["event_time"]) else "")  # fmt: skip
+        vals = [f"{_f(r[k])} / {p:g}" for k, p in zip(cols, paper[c], strict=True)]
+        lines.append(f"| {c} | {st} | 0-{r['t_end']:.2f} | " + " | ".join(vals) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def ordering(runs: list[StudyRun], case: str) -> list[str]:
+    """Statements on the paper's claims for one case."""
+    rows = {x.label: x.row for x in runs if x.case == case}
+    full = {c: rows[c]["status"] == "ok" for c in CONTROLLERS}
+    out = []
+    if not all(full.values()):
+        bad = ", ".join(f"{c} ({rows[c]['status']} at {rows[c]['event_time']:.3f} s)"
+                        for c in CONTROLLERS if not full[c])  # fmt: skip
+        out.append(f"Not every controller flew the whole scenario: {bad}. Metrics over "
+                   "different spans are not comparable, so the paper's ordering cannot be "
+                   "assessed on this case.")  # fmt: skip
+    else:
+        for k in T3:
+            order = sorted(CONTROLLERS, key=lambda c: rows[c][k])
+            holds = order[0] == "pfcc"
+            out.append(f"{k}: {' < '.join(order)} — PFCC lowest: {'yes' if holds else 'no'}")
+    return out
+
+
+def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
+                wall_s: float) -> Path:  # fmt: skip
+    """Write the run files, figures, tables and report.md into ``out``."""
+    from hfvlab.analysis.study_plots import fig3, fig4, fig5
+
+    out = Path(out)
+    for r in runs:
+        write_atomic(r.ds, out / "runs" / r.case / f"{r.label}.nc")
+    notes = {
+        "paper": "paper scenario: ±30 % uncertainty (seed "
+        f"{sc.seed}), disturbances, faults from 100 s",
+        "quiet": "paper scenario without uncertainty and disturbances, faults kept",
+    }
+    figs = {}
+    for case, suffix in (("paper", ""), ("quiet", "_quiet")):
+        mine = {r.label: r for r in runs if r.case == case and r.label in CONTROLLERS}
+        figs[case] = (
+            fig3(mine["pfcc"].ds, out / f"fig3_disturbances_faults{suffix}.png", notes[case]),
+            fig4({k: v.ds for k, v in mine.items()}, out / f"fig4_tracking{suffix}.png",
+                 notes[case]),
+            fig5({k: v.row for k, v in mine.items()}, out / f"fig5_indices{suffix}.png",
+                 notes[case]),
+        )  # fmt: skip
+    u3 = ["ft s", "ft/s", "ft s", "ft"]
+    u4 = ["-", "deg", "1/s", "deg/s"]
+    for case, suffix in (("paper", ""), ("quiet", "_quiet")):
+        write_text_atomic(out / f"table3{suffix}.csv", table_csv(runs, case, T3))
+        write_text_atomic(out / f"table4{suffix}.csv", table_csv(runs, case, T4))
+        write_text_atomic(out / f"table3{suffix}.md", table_md(runs, case, T3, PAPER_TABLE3, u3))
+        write_text_atomic(out / f"table4{suffix}.md", table_md(runs, case, T4, PAPER_TABLE4, u4))
+    L = [
+        "# The paper's simulation study, reproduced with hfvlab",
+        "",
+        f"Scenario `{source}`: {sc.duration:g} s at dt = {sc.dt:g} s (RK4), logged every "
+        f"{sc.log_interval:g} s, continuous-time controllers. Wall time of the study "
+        f"{wall_s:.0f} s (compile included).",
+        "",
+        "**Model provenance.** " + provenance_note(sc.vehicle) + ". The flexible-mode and "
+        "canard data are assumed (docs/vehicle.md): no number of this report is the paper's "
+        "model, and none of the assumed data is presented as the paper's.",
+        "",
+        "**Controllers.** PFCC in its working form (docs/pfcc-diagnosis.md lists each change "
+        "from the printed laws and its evidence) and, for the record, as printed; CICC (Tee and "
+        "Ge's symmetric log BLF, docs/cicc.md) and CIUC (no barrier, adaptive compensation, "
+        "docs/ciuc.md), whose gains come from PFCC's by the written procedure "
+        "`hfvlab.control.conventional.fair_gains` (the same linearised loop per channel).",
+        "",
+        "**Choices where the paper is silent** (all in docs/paper-map.md): duration 300 s; "
+        "the reference prefilter ω³/(s+ω)³, ω = 0.04 rad/s; Gauss-Markov noise held over 1 ms, "
+        "Δγ, Δα, ΔQ in deg/s, deg/s, deg/s²; the sinusoids on V̇ and ḣ; the ±30 % uncertainty "
+        "drawn per coefficient from the scenario seed; the elevator bias in degrees; angles of "
+        "the envelopes in rad; metrics by the trapezoidal rule on the logged samples, u̇ by "
+        "central differences, δe in degrees, every metric up to the run's first event.",
+        "",
+    ]
+    for case in ("paper", "quiet"):
+        rows = {r.label: r.row for r in runs if r.case == case}
+        L += [f"## {notes[case][0].upper() + notes[case][1:]}", ""]
+        for lab, r in rows.items():
+            ev = (f": {r['event_state'] or 'state'} at t = {r['event_time']:.3f} s"
+                  if math.isfinite(r["event_time"]) else "")  # fmt: skip
+            L.append(f"* {lab}: **{r['status']}**{ev}; smallest envelope margins "
+                     + ", ".join(f"{x} {_f(r['margin_' + x])}"
+                                 for x in ("V", "h", "gamma", "alpha", "Q")))  # fmt: skip
+        L += [
+            "",
+            "Table 3 (IAE, RMSE; hfvlab / paper):",
+            "",
+            table_md(runs, case, T3, PAPER_TABLE3, u3),
+            "Table 4 (MACA; hfvlab / paper):",
+            "",
+            table_md(runs, case, T4, PAPER_TABLE4, u4),
+            "Does the paper's ordering hold?",
+            "",
+        ]
+        L += [f"* {s}" for s in ordering(runs, case)]
+        L += ["", f"![Fig. 3]({figs[case][0].name})", "", f"![Fig. 4]({figs[case][1].name})", "",
+              f"![Fig. 5]({figs[case][2].name})", ""]  # fmt: skip
+    L += ["## Files", "",
+          "`runs/<case>/<controller>.nc` (every logged signal; open with xarray), "
+          "`table3*.csv`, `table4*.csv` (columns as the paper's tables), their Markdown "
+          "versions with the published values, `fig3*`, `fig4*`, `fig5*`.", ""]  # fmt: skip
+    return write_text_atomic(out / "report.md", "\n".join(L))

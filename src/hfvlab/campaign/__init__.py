@@ -1,0 +1,1 @@
+"""Monte Carlo campaigns: per-run sampling, batched execution, resumable storage, summary."""

@@ -1,0 +1,187 @@
+"""A campaign: N runs x controllers, in vmap batches, through a Dask client, resumable.
+
+Layout of the output directory::
+
+    DIR/scenario.toml   the resolved scenario (the base of every run)
+    DIR/campaign.json   runs, controllers, master seed, batch size
+    DIR/runs.csv        one row per (run, controller), rewritten atomically per batch
+    DIR/summary.md, DIR/*.png   written when the campaign is complete
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from hfvlab._io import write_text_atomic
+from hfvlab.scenarios.load import scenario_to_toml
+from hfvlab.scenarios.schema import Scenario
+
+from .execute import run_batch
+from .store import read_rows, write_rows
+
+INLINE = "inline"  # --scheduler value: run the batches in this process, without Dask
+
+
+class CampaignError(ValueError):
+    """A campaign that cannot start or resume (the message says why)."""
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    runs: int
+    controllers: tuple[str, ...]
+    seed: int
+    batch: int
+
+    def __post_init__(self):
+        if self.runs < 1:
+            raise CampaignError(f"--runs: must be at least 1 (got {self.runs})")
+        if self.batch < 1:
+            raise CampaignError(f"--batch: must be at least 1 (got {self.batch})")
+        if self.seed < 0:
+            raise CampaignError(f"--seed: must not be negative (got {self.seed})")
+        if not self.controllers or len(set(self.controllers)) != len(self.controllers):
+            raise CampaignError(f"--controllers: need distinct names (got {self.controllers})")
+
+
+def batches(spec: CampaignSpec, done: set[tuple[int, str]]) -> list[tuple[str, list[int]]]:
+    """(controller, run indices) of the batches still to run: the aligned chunks
+    [kB, (k+1)B) of each controller, less the runs already in the table."""
+    out = []
+    for c in spec.controllers:
+        for k0 in range(0, spec.runs, spec.batch):
+            todo = [i for i in range(k0, min(k0 + spec.batch, spec.runs)) if (i, c) not in done]
+            if todo:
+                out.append((c, todo))
+    return out
+
+
+def prepare(out: Path, sc: Scenario, spec: CampaignSpec, resume: bool) -> tuple[str, list]:
+    """Create or check the campaign directory; return (scenario TOML, rows already done)."""
+    toml = scenario_to_toml(sc)
+    meta = {**asdict(spec), "controllers": list(spec.controllers)}
+    csv_path = out / "runs.csv"
+    if resume:
+        if not (out / "campaign.json").exists():
+            raise CampaignError(f"{out}: no campaign.json to resume (start without --resume)")
+        old = json.loads((out / "campaign.json").read_text())
+        for k, v in meta.items():
+            if old.get(k) != v:
+                raise CampaignError(
+                    f"{out / 'campaign.json'}: {k}: the campaign has {old.get(k)!r}, "
+                    f"this call {v!r} (resume with the same arguments)"
+                )
+        if (out / "scenario.toml").read_text() != toml:
+            raise CampaignError(
+                f"{out / 'scenario.toml'}: the scenario differs from the campaign's "
+                "(resume with the same file and --set overrides)"
+            )
+        try:
+            return toml, read_rows(csv_path)
+        except ValueError as e:
+            raise CampaignError(str(e)) from None
+    if csv_path.exists() or (out / "campaign.json").exists():
+        raise CampaignError(f"{out}: holds a campaign already (use --resume, or another --out)")
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "scenario.toml", toml)
+    write_text_atomic(out / "campaign.json", json.dumps(meta, indent=1) + "\n")
+    return toml, []
+
+
+def _client(scheduler: str | None):
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.ERROR,
+        )  # fmt: skip
+        return Client(cluster), cluster
+    return Client(scheduler, timeout="30s"), None
+
+
+def run_campaign(
+    out: Path,
+    sc: Scenario,
+    spec: CampaignSpec,
+    scheduler: str | None = None,
+    resume: bool = False,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> list[dict]:
+    """Run (or complete) the campaign in ``out``; return all its rows, sorted.
+
+    ``scheduler``: None for a LocalCluster on all cores, a Dask scheduler address, or
+    ``"inline"`` to run in this process. ``on_progress(done, total)`` is called per batch.
+    """
+    out = Path(out)
+    toml, rows = prepare(out, sc, spec, resume)
+    done = {(r["run"], r["controller"]) for r in rows}
+    todo = batches(spec, done)
+    total = spec.runs * len(spec.controllers)
+    csv_path = out / "runs.csv"
+    ctrls = list(spec.controllers)
+    if on_progress:
+        on_progress(len(rows), total)
+
+    def finished(new_rows):
+        rows.extend(new_rows)
+        write_rows(csv_path, rows, ctrls)
+        if on_progress:
+            on_progress(len(rows), total)
+
+    if not todo:
+        write_rows(csv_path, rows, ctrls)
+    elif scheduler == INLINE:
+        for c, idx in todo:
+            finished(run_batch(toml, c, idx, spec.seed, spec.batch))
+    else:
+        from dask.distributed import as_completed
+
+        client, cluster = _client(scheduler)
+        try:
+            futures = [client.submit(run_batch, toml, c, idx, spec.seed, spec.batch, pure=False)
+                       for c, idx in todo]  # fmt: skip
+            for fut in as_completed(futures):
+                finished(fut.result())
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    order = {c: k for k, c in enumerate(ctrls)}
+    return sorted(rows, key=lambda r: (r["run"], order[r["controller"]]))
+
+
+def load_campaign(out: Path) -> tuple[Scenario, CampaignSpec]:
+    """The base scenario and spec of the campaign in ``out``."""
+    import tomllib
+
+    from hfvlab.scenarios.load import validate
+
+    out = Path(out)
+    if not (out / "campaign.json").exists():
+        raise CampaignError(f"{out}: not a campaign directory (no campaign.json)")
+    meta = json.loads((out / "campaign.json").read_text())
+    sc = validate(tomllib.loads((out / "scenario.toml").read_text()), str(out / "scenario.toml"))
+    spec = CampaignSpec(meta["runs"], tuple(meta["controllers"]), meta["seed"], meta["batch"])
+    return sc, spec
+
+
+class RateMeter:
+    """Runs per second over the campaign so far (for the progress bar)."""
+
+    def __init__(self):
+        self.t0 = time.perf_counter()
+        self.start = None
+
+    def rate(self, done: int) -> float:
+        if self.start is None:
+            self.start = done
+            return 0.0
+        dt = time.perf_counter() - self.t0
+        return (done - self.start) / dt if dt > 0 else 0.0

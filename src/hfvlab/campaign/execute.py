@@ -1,0 +1,57 @@
+"""Execution of one batch of a campaign: the unit of work sent to a Dask worker.
+
+:func:`run_batch` takes only plain values (the scenario as TOML text, the controller spec,
+run indices), so it pickles to any worker, which builds and compiles what it needs (the
+compiled loop is cached per worker process). A batch shorter than the campaign's batch size is
+padded with copies of its last run so that every batch runs the same compiled vmap kernel:
+with the same kernel a run gives bit-identical results in any batch and alone (``replay``),
+while kernels of different batch sizes may differ in the last bits (docs/decisions.md).
+"""
+
+from __future__ import annotations
+
+import tomllib
+
+from hfvlab.scenarios.build import build
+from hfvlab.scenarios.load import validate
+from hfvlab.sim.engine import simulate_batch, stack_setups
+from hfvlab.vehicle.parameters import COEFFICIENT_NAMES
+
+from .rows import metrics, status_fields
+from .sampling import run_scenario
+
+
+def build_runs(scenario_toml: str, controller: str, indices, master: int):
+    """The built runs (``hfvlab.scenarios.build.Built``) and drawn columns of ``indices``."""
+    sc = validate(tomllib.loads(scenario_toml), "scenario.toml")
+    out = []
+    for i in indices:
+        run_sc, drawn = run_scenario(sc, master, i)
+        out.append((build(run_sc, controller, "scenario.toml", check_initial=False), drawn))
+    return sc, out
+
+
+def simulate_padded(builts, batch: int):
+    """Records and status of ``builts`` run as one vmap batch padded to ``batch`` members."""
+    if not 1 <= len(builts) <= batch:
+        raise ValueError(f"{len(builts)} runs do not fit a batch of {batch}")
+    setups = [b.setup for b in builts]
+    setups += [setups[-1]] * (batch - len(setups))
+    b0 = builts[0]
+    return simulate_batch(b0.controller, b0.config, stack_setups(setups))
+
+
+def run_batch(scenario_toml: str, controller: str, indices: list[int], master: int,
+              batch: int) -> list[dict]:  # fmt: skip
+    """Run ``indices`` of the campaign with ``controller``; one row dict per run."""
+    sc, runs = build_runs(scenario_toml, controller, indices, master)
+    recs, st = simulate_padded([b for b, _ in runs], batch)
+    rows = []
+    for k, (i, (b, drawn)) in enumerate(zip(indices, runs, strict=True)):
+        row = {"run": int(i), "controller": controller, **status_fields(st, k)}
+        row.update(metrics(recs, k, row["event_time"], sc.montecarlo.settle_time))
+        row.update(drawn)
+        for c in COEFFICIENT_NAMES:
+            row[f"sigma_{c}"] = float(b.uncertainty.get(c, 0.0))
+        rows.append(row)
+    return rows

@@ -1,0 +1,42 @@
+"""The study command on a shortened horizon: every file, and tables that agree with the
+runs they summarise (recomputed here from the written .nc files)."""
+
+import csv
+import math
+
+import numpy as np
+import xarray as xr
+
+from hfvlab.analysis.metrics import iae, maca, rmse
+from hfvlab.analysis.study import CONTROLLERS, run_study, write_study
+from hfvlab.scenarios.load import load_scenario
+
+
+def test_study_files_and_tables(tmp_path):
+    sc = load_scenario("scenarios/paper.toml", ["duration=2.0"])
+    runs = run_study(sc, "scenarios/paper.toml")
+    write_study(tmp_path, runs, sc, "scenarios/paper.toml", 0.0)
+    for f in ("fig3_disturbances_faults.png", "fig4_tracking.png", "fig5_indices.png",
+              "table3.csv", "table4.csv", "table3.md", "table4.md", "report.md"):  # fmt: skip
+        assert (tmp_path / f).stat().st_size > 0, f
+    t3 = list(csv.DictReader((tmp_path / "table3.csv").open()))
+    t4 = list(csv.DictReader((tmp_path / "table4.csv").open()))
+    assert [r["controller"] for r in t3] == list(CONTROLLERS) == [r["controller"] for r in t4]
+    assert list(t3[0]) == ["controller", "iae_V", "rmse_V", "iae_h", "rmse_h"]
+    assert list(t4[0]) == ["controller", "maca_Phi", "maca_delta_e", "maca_Phi_dot",
+                           "maca_delta_e_dot"]  # fmt: skip
+    for r3, r4 in zip(t3, t4, strict=True):
+        ds = xr.open_dataset(tmp_path / "runs" / "paper" / f"{r3['controller']}.nc")
+        t = ds["t"].values
+        te = min(ds.attrs.get("envelope_time", math.inf), ds.attrs.get("diverged_time", math.inf))
+        k = t < te
+        k[0] = True
+        assert float(r3["iae_V"]) == np.float64(iae(t[k], ds["z_V"].values[k]))
+        assert float(r3["rmse_h"]) == np.float64(rmse(t[k], ds["z_h"].values[k]))
+        # delta_e in degrees, as the paper's Table 4
+        assert float(r4["maca_delta_e"]) == np.float64(
+            maca(t[k], np.degrees(ds["delta_e"].values[k]))
+        )
+        ds.close()
+    report = (tmp_path / "report.md").read_text()
+    assert "assumed" in report and "Table 3" in report

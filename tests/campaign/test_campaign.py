@@ -1,0 +1,143 @@
+"""Campaigns: batched = one at a time, resumable after a kill, and through a Dask scheduler."""
+
+import csv
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hfvlab.campaign.campaign import INLINE, CampaignError, CampaignSpec, batches, run_campaign
+from hfvlab.campaign.execute import build_runs, simulate_padded
+from hfvlab.campaign.rows import METRIC_COLUMNS, metrics, status_fields
+from hfvlab.scenarios.load import load_scenario, scenario_to_toml
+
+HFVLAB = [sys.executable, "-m", "hfvlab.cli"]
+
+
+def short(*extra):
+    return load_scenario("scenarios/paper.toml", ["duration=1.0", *extra])
+
+
+def test_batches_are_aligned_chunks_less_the_done_runs():
+    spec = CampaignSpec(runs=7, controllers=("a", "b"), seed=0, batch=3)
+    done = {(0, "a"), (1, "a"), (2, "a"), (4, "b")}
+    assert batches(spec, done) == [
+        ("a", [3, 4, 5]), ("a", [6]), ("b", [0, 1, 2]), ("b", [3, 5]), ("b", [6])]  # fmt: skip
+
+
+def test_64_run_campaign_equals_the_runs_one_at_a_time(tmp_path):
+    sc = short("duration=0.5")
+    spec = CampaignSpec(runs=64, controllers=("pfcc",), seed=3, batch=8)
+    rows = run_campaign(tmp_path / "mc", sc, spec, scheduler=INLINE)
+    assert [r["run"] for r in rows] == list(range(64))
+    toml = scenario_to_toml(sc)
+    for r in rows:
+        _, [(b, _)] = build_runs(toml, "pfcc", [r["run"]], spec.seed)
+        recs, st = simulate_padded([b], spec.batch)
+        alone = {**status_fields(st, 0)}
+        alone.update(metrics(recs, 0, alone["event_time"], sc.montecarlo.settle_time))
+        assert alone["status"] == r["status"]
+        for m in METRIC_COLUMNS:
+            a, c = alone[m], r[m]
+            assert (math.isnan(a) and math.isnan(c)) or abs(a - c) <= 1e-12 * max(1.0, abs(a)), m
+
+
+def test_existing_campaign_is_not_overwritten_and_resume_checks_arguments(tmp_path):
+    sc = short("duration=0.1")
+    spec = CampaignSpec(runs=2, controllers=("lqr",), seed=0, batch=2)
+    run_campaign(tmp_path, sc, spec, scheduler=INLINE)
+    with pytest.raises(CampaignError, match="use --resume"):
+        run_campaign(tmp_path, sc, spec, scheduler=INLINE)
+    with pytest.raises(CampaignError, match="runs"):
+        run_campaign(tmp_path, sc, CampaignSpec(3, ("lqr",), 0, 2), INLINE, resume=True)
+    with pytest.raises(CampaignError, match="scenario differs"):
+        run_campaign(tmp_path, short("duration=0.2"), spec, INLINE, resume=True)
+
+
+def _cli(args, **kw):
+    return subprocess.Popen(HFVLAB + args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            **kw)  # fmt: skip
+
+
+def test_killed_campaign_resumes_to_the_uninterrupted_table(tmp_path):
+    args = ["montecarlo", "scenarios/paper.toml", "--runs", "8", "--batch", "2",
+            "--controllers", "lqr", "--scheduler", "inline", "--set", "duration=20.0"]  # fmt: skip
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    p = _cli(args + ["--out", str(full)])
+    assert p.wait(timeout=600) == 0, p.stdout.read().decode()
+
+    p = _cli(args + ["--out", str(cut)])
+    csv_path = cut / "runs.csv"
+    t0 = time.time()
+    while not csv_path.exists():  # the first batch is written: kill the campaign
+        assert p.poll() is None, "the campaign finished before it could be killed"
+        assert time.time() - t0 < 300
+        time.sleep(0.01)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    n_cut = len(list(csv.DictReader(csv_path.open())))
+    assert 2 <= n_cut < 8  # whole batches only, and not all of them
+    p = _cli(args + ["--out", str(cut), "--resume"])
+    assert p.wait(timeout=600) == 0, p.stdout.read().decode()
+    assert csv_path.read_text() == (full / "runs.csv").read_text()
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_campaign_through_a_dask_scheduler_and_two_workers(tmp_path):
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    dask = str(Path(sys.executable).parent / "dask")
+    env = dict(os.environ)
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, env=env)]  # fmt: skip
+    try:
+        time.sleep(2)
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [dask, "worker", addr, "--nthreads", "1", "--no-dashboard"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))  # fmt: skip
+        sc = short("duration=0.5")
+        spec = CampaignSpec(runs=4, controllers=("lqr", "pfcc"), seed=9, batch=2)
+        from dask.distributed import Client
+
+        with Client(addr, timeout="60s") as c:
+            c.wait_for_workers(2, timeout=120)
+            assert len(c.scheduler_info()["workers"]) == 2
+        dist = run_campaign(tmp_path / "dist", sc, spec, scheduler=addr)
+        local = run_campaign(tmp_path / "inline", sc, spec, scheduler=INLINE)
+        assert (tmp_path / "dist" / "runs.csv").read_text() == (
+            tmp_path / "inline" / "runs.csv").read_text()  # fmt: skip
+        assert len(dist) == len(local) == 8
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def test_bad_arguments_give_one_line_and_exit_2(tmp_path):
+    for args, needle in (
+        (["--runs", "0"], "--runs"),
+        (["--controllers", "nosuch"], "unknown controller"),
+        (["--set", "montecarlo.fault.sigma=[0.9, 0.5]"], "montecarlo.fault"),
+    ):
+        out = tmp_path / "x"
+        p = subprocess.run(HFVLAB + ["montecarlo", "scenarios/paper.toml", "--out", str(out),
+                                     "--scheduler", "inline", *args],
+                           capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert p.returncode == 2, p.stderr
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], p.stderr
+        assert not out.exists()  # nothing written
