@@ -13,8 +13,9 @@ that holds the initial error (on the paper scenario V and h, with z(0) = -1 ft/s
 against k_H(0) = 0.5 ft/s and 0.3 ft: k_b = k_L). The filters start at the measured states,
 so s_gamma(0) = s_alpha(0) = s_Q(0) = 0 and those channels use the tighter side. For the
 time-varying bound the error dynamics get tau_x = (k_b_dot / k_b) s_x, so that
-dB/dt = mu s (s_dot - s k_b_dot / k_b) = -k mu s^2 + cross terms (Tee, Ge and Tay's time-varying extension). Linear (asymptotic)
-feedback, linear command filters and compensators, no fault adaptation.
+dB/dt = mu s (s_dot - s k_b_dot / k_b) = -k mu s^2 + cross terms (Tee, Ge and Tay's
+time-varying extension). Linear (asymptotic) feedback, linear command filters and
+compensators, no fault adaptation.
 """
 
 from __future__ import annotations

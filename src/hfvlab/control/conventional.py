@@ -46,7 +46,7 @@ from hfvlab._small import small_dot as _dot
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
-from hfvlab.control.lumped_observer import channel_model, model_at, observer_rhs
+from hfvlab.control.lumped_observer import model_at, observer_derivatives
 from hfvlab.vehicle.decomposition import (
     alpha_regressors,
     gamma_regressors,
@@ -253,12 +253,10 @@ class ConventionalBackstepping(AbstractController):
             chi, (cp.c, zeros, zeros), jnp.stack([gd - gamma_cmd, ad - alpha_cmd, Qd - Q_cmd]),
             jnp.stack([V, gg, ga]),
         )  # fmt: skip
-        if cp.observer:
-            model = channel_model(V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga,
-                                  fQ_m + gq * de_m)  # fmt: skip
-            xhat_dot, dhat_dot = observer_rhs(x[:5], xhat, dhat_obs, model, cp.obs_omega)
-        else:
-            xhat_dot = dhat_dot = jnp.zeros(5)
+        xhat_dot, dhat_dot = observer_derivatives(
+            cp.observer, x[:5], xhat, dhat_obs, cp.obs_omega,
+            (V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga, fQ_m + gq * de_m),
+        )  # fmt: skip
         parts = [f_filters, chi_dot]
         if self.adaptive:
             # gradient of sum B_x + theta_tilde^2 / (2 Gamma):

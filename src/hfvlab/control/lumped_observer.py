@@ -45,3 +45,11 @@ def observer_rhs(x5, xhat, dhat, model, omega):
     """(x_hat_dot, d_hat_dot) (5,) each."""
     e = x5 - xhat
     return model + dhat + 2.0 * omega * e, omega**2 * e
+
+
+def observer_derivatives(on: bool, x5, xhat, dhat, omega, model_args):
+    """(x_hat_dot, d_hat_dot) of the observer, zeros when it is off (``on`` is static, so an
+    observer that is off costs nothing); ``model_args`` are those of :func:`channel_model`."""
+    if not on:
+        return jnp.zeros(5), jnp.zeros(5)
+    return observer_rhs(x5, xhat, dhat, channel_model(*model_args), omega)

@@ -58,7 +58,7 @@ from hfvlab.control.asymmetric_blf import asymmetric_blf
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
-from hfvlab.control.lumped_observer import channel_model, model_at, observer_rhs
+from hfvlab.control.lumped_observer import model_at, observer_derivatives
 from hfvlab.control.signed_power import sg, signed_power
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 from hfvlab.vehicle.decomposition import (
@@ -387,12 +387,10 @@ class PFCC(AbstractController):
         # disturbance_observer: x_hat_dot = model of (4)-(5) + d_hat + l1 (x - x_hat),
         # d_hat_dot = l2 (x - x_hat), one per channel, on the nominal regressors and the
         # actuator positions (so that the faults stay with the xi_hat adaptation of (14))
-        if cp.observer:
-            model = channel_model(V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga,
-                                  fQ_m + gq * de_m)  # fmt: skip
-            xhat_dot, dhat_dot = observer_rhs(x[:5], xhat, dhat, model, cp.obs_omega)
-        else:
-            xhat_dot = dhat_dot = jnp.zeros(5)
+        xhat_dot, dhat_dot = observer_derivatives(
+            cp.observer, x[:5], xhat, dhat, cp.obs_omega,
+            (V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga, fQ_m + gq * de_m),
+        )  # fmt: skip
 
         # the three command filters (8) as one vector operation; the (optional) magnitude
         # limits act about 0 for gamma and Q and about the trim for alpha
