@@ -40,3 +40,19 @@ def test_study_files_and_tables(tmp_path):
         ds.close()
     report = (tmp_path / "report.md").read_text()
     assert "assumed" in report and "Table 3" in report
+
+
+def test_exogenous_disturbances_are_those_the_engine_applies():
+    # (17) integrated alone with the run's noise equals what the closed loop recorded (the
+    # Gauss-Markov states do not depend on the plant); independent of the controller
+    from hfvlab.analysis.study import exogenous_disturbances
+    from hfvlab.scenarios.build import build
+    from hfvlab.sim.engine import simulate
+
+    sc = load_scenario("scenarios/paper.toml", ["duration=5.0", "uncertainty.sample=false",
+                                                "disturbances.sinusoid.t_start=1.0"])  # fmt: skip
+    b = build(sc, "lqr")
+    recs, _ = simulate(b.controller, b.config, b.setup)
+    d = np.asarray(recs["dist"])
+    assert np.abs(d).max() > 0.1  # the sinusoids are on
+    assert np.abs(exogenous_disturbances(b) - d).max() < 1e-12

@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from hfvlab._io import write_text_atomic
 from hfvlab.campaign.rows import metrics, status_fields
 from hfvlab.scenarios.build import build
@@ -41,6 +43,22 @@ T4 = ("maca_Phi", "maca_delta_e", "maca_Phi_dot", "maca_delta_e_dot")
 CONTROLLERS = ("pfcc", "cicc", "ciuc")
 QUIET = ("uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
          "disturbances.sinusoid.enabled=false")  # fmt: skip
+
+
+def exogenous_disturbances(b) -> np.ndarray:
+    """(n_log, 5) external disturbances of a built run on V_dot, h_dot, gamma_dot, alpha_dot,
+    Q_dot: (17) integrated alone with the run's noise, plus the sinusoids. A run's own
+    record freezes them at its divergence; these are what every controller is subjected to."""
+    from hfvlab.disturbances.gauss_markov import gauss_markov_path
+    from hfvlab.disturbances.sinusoid import sinusoid_at
+
+    s, cfg = b.setup, b.config
+    gm = gauss_markov_path(s.noise, s.noise_period, s.gm_gain, cfg.dt, cfg.n_steps,
+                           cfg.log_every)  # fmt: skip
+    t = np.arange(gm.shape[0]) * cfg.dt * cfg.log_every
+    sin = np.stack([np.asarray(sinusoid_at(tt, s.sin_t_start, s.sin_amp_V, s.sin_amp_h,
+                                           s.sin_omega)) for tt in t])  # fmt: skip
+    return np.asarray(s.gm_on * s.gm_scale * gm) + float(s.sin_on) * sin
 
 
 @dataclass
@@ -85,6 +103,10 @@ def run_study(sc: Scenario, source: str, progress=None) -> list[StudyRun]:
                             extra_attrs={"vehicle_provenance": provenance_note(msc.vehicle),
                                          "case": case, "label": label,
                                          "uncertainty": str(b.uncertainty)})  # fmt: skip
+            if label == "pfcc":  # the exogenous disturbances of this case, for Fig. 3
+                ex = exogenous_disturbances(b)
+                for j, n in enumerate(("V", "h", "gamma", "alpha", "Q")):
+                    ds[f"exo_dist_{n}"] = (("t",), ex[:, j])
             out.append(StudyRun(case, label, ds, row))
     return out
 

@@ -21,18 +21,20 @@ def _until_event(ds):
 
 
 def fig3(ds, path, case_note: str):
-    """Disturbances and actuator faults over time (the same for every controller)."""
+    """Disturbances and actuator faults over time (the same for every controller). Uses the
+    exogenous disturbances ``exo_dist_*`` (not frozen at a divergence) where present."""
     t = ds["t"].values
+    pre = "exo_dist_" if "exo_dist_V" in ds else "dist_"
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
     ax = axes[0, 0]
-    ax.plot(t, ds["dist_V"].values, lw=0.8, label="on V̇ [ft/s²]")
-    ax.plot(t, ds["dist_h"].values, lw=0.8, label="on ḣ [ft/s]")
+    ax.plot(t, ds[pre + "V"].values, lw=0.8, label="on V̇ [ft/s²]")
+    ax.plot(t, ds[pre + "h"].values, lw=0.8, label="on ḣ [ft/s]")
     ax.set_ylabel("disturbance")
     ax.set_title("Gauss-Markov (17) + sinusoids (t > 200 s): V, h")
     ax.legend(fontsize=8)
     ax = axes[0, 1]
     for n, lab in (("gamma", "on γ̇"), ("alpha", "on α̇"), ("Q", "on Q̇")):
-        ax.plot(t, ds[f"dist_{n}"].values * DEG, lw=0.8, label=f"{lab} [deg/s, deg/s²]")
+        ax.plot(t, ds[pre + n].values * DEG, lw=0.8, label=f"{lab} [deg/s, deg/s²]")
     ax.set_title("Gauss-Markov (17): γ, α, Q")
     ax.legend(fontsize=8)
     ax = axes[1, 0]

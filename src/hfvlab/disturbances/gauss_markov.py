@@ -47,3 +47,25 @@ def gauss_markov_rhs(state, w, gain):
 def gauss_markov_output(state):
     """Delta (5,) in the order V, h, gamma, alpha, Q."""
     return state[0::2]
+
+
+def gauss_markov_path(noise, noise_period, gain, dt: float, n_steps: int, every: int):
+    """Delta (n_steps // every + 1, 5) of (17) alone, from rest, by the engine's RK4 with the
+    same held noise, sampled every ``every`` steps: the disturbances a run sees, whatever
+    its controller does (they do not depend on the plant), for plotting."""
+    import jax
+
+    from hfvlab.sim.rk4 import rk4_step
+
+    f = lambda t, s: gauss_markov_rhs(s, noise_at(noise, noise_period, t), gain)
+
+    def block(s, k):
+        def step(s, j):
+            return rk4_step(f, (k * every + j) * dt, s, dt), None
+
+        s2, _ = jax.lax.scan(step, s, jnp.arange(every))
+        return s2, gauss_markov_output(s)
+
+    s0 = jnp.zeros(2 * len(GM_ORDER))
+    s_end, out = jax.lax.scan(block, s0, jnp.arange(n_steps // every))
+    return jnp.concatenate([out, gauss_markov_output(s_end)[None]])
