@@ -186,7 +186,7 @@ def write_summary(out: Path, rows: list[dict], spec: CampaignSpec, vehicle: str,
             ev = (f"{r['event_state'] or 'state'} at {r['event_time']:.3f} s"
                   if math.isfinite(r["event_time"]) else "")  # fmt: skip
             fault = (f"{r['fault_kind']} {r['fault_actuator']} at {r['fault_onset']:.1f} s"
-                     if r["fault_kind"] != "none" else "none drawn")  # fmt: skip
+                     if r["fault_kind"] != "none" else "the scenario's")  # fmt: skip
             L.append(
                 f"| {r['run']} | {r['seed']} | {r['status']} | {ev} | {_fmt(r['iae_h'])} "
                 f"| {fault} | `hfvlab replay {out} --run {r['run']} --controller {c}` |"

@@ -1,7 +1,8 @@
 """The scenario file: one TOML file describes a whole experiment (validated with pydantic).
 
 Units are in the key names where they are not the model's own (``_deg``, ``_deg_s``).
-Unknown keys are refused everywhere. See ``docs/scenarios.md`` (generated from this schema).
+Unknown keys are refused everywhere. The README lists the tables; each field carries its
+description and unit here.
 """
 
 from __future__ import annotations
