@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from hfvlab._io import write_text_atomic
+from hfvlab.analysis.metrics import iae
 from hfvlab.campaign.rows import metrics, status_fields
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import apply_override, scenario_to_toml, validate
@@ -147,6 +148,19 @@ def ordering(runs: list[StudyRun], case: str) -> list[str]:
         out.append(f"Not every controller flew the whole scenario: {bad}. Metrics over "
                    "different spans are not comparable, so the paper's ordering cannot be "
                    "assessed on this case.")  # fmt: skip
+        # what can be compared: the IAE over the span all three flew
+        span = min(rows[c]["t_end"] for c in CONTROLLERS)
+        ds = {x.label: x.ds for x in runs if x.case == case and x.label in CONTROLLERS}
+        for ch in ("V", "h"):
+            val = {}
+            for c in CONTROLLERS:
+                t = ds[c]["t"].values
+                k = t <= span
+                val[c] = iae(t[k], ds[c][f"z_{ch}"].values[k]) if k.sum() > 1 else math.nan
+            order = sorted(CONTROLLERS, key=lambda c: val[c])
+            vals = ", ".join(f"{c} {_f(val[c])}" for c in order)
+            out.append(f"Over the span all three flew (0-{span:.2f} s), IAE of {ch}: "
+                       f"{' < '.join(order)} ({vals} ft s).")  # fmt: skip
     else:
         for k in T3:
             order = sorted(CONTROLLERS, key=lambda c: rows[c][k])
@@ -192,9 +206,9 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
         f"{sc.log_interval:g} s, continuous-time controllers. Wall time of the study "
         f"{wall_s:.0f} s (compile included).",
         "",
-        "**Model provenance.** " + provenance_note(sc.vehicle) + ". The flexible-mode and "
-        "canard data are assumed (docs/vehicle.md): no number of this report is the paper's "
-        "model, and none of the assumed data is presented as the paper's.",
+        "**Model provenance.** " + provenance_note(sc.vehicle) + " (docs/vehicle.md). "
+        "Every result here comes from this model, not from the paper's, whose flexible and "
+        "canard data are not published.",
         "",
         "**Controllers.** PFCC in its working form (docs/pfcc-diagnosis.md lists each change "
         "from the printed laws and its evidence) and, for the record, as printed; CICC (Tee and "
