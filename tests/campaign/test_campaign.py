@@ -141,3 +141,29 @@ def test_bad_arguments_give_one_line_and_exit_2(tmp_path):
         lines = p.stderr.strip().splitlines()
         assert len(lines) == 1 and needle in lines[0], p.stderr
         assert not out.exists()  # nothing written
+
+
+def test_replay_writes_the_run_with_the_campaign_numbers(tmp_path):
+    import xarray as xr
+
+    from hfvlab.analysis.metrics import iae
+
+    sc = short("duration=0.5")
+    spec = CampaignSpec(runs=3, controllers=("lqr",), seed=4, batch=2)
+    rows = run_campaign(tmp_path / "mc", sc, spec, scheduler=INLINE)
+    p = subprocess.run(HFVLAB + ["replay", str(tmp_path / "mc"), "--run", "2", "--out",
+                                 str(tmp_path / "rp")], capture_output=True, text=True,
+                       timeout=300)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    ds = xr.open_dataset(tmp_path / "rp" / "lqr.nc")
+    row = rows[2]
+    assert ds.attrs["status"] == row["status"] and ds.attrs["campaign_run"] == 2
+    t = ds["t"].values
+    k = t < row["event_time"] if math.isfinite(row["event_time"]) else t == t
+    k[0] = True
+    # the same kernel as the campaign's batch: the same numbers, to the last bit
+    assert iae(t[k], ds["z_V"].values[k]) == row["iae_V"]
+    ds.close()
+    bad = subprocess.run(HFVLAB + ["replay", str(tmp_path / "mc"), "--run", "3"],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert bad.returncode == 2 and "--run" in bad.stderr
