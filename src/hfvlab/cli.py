@@ -399,8 +399,9 @@ def replay(
     import jax
 
     from hfvlab.campaign.campaign import CampaignError, load_campaign
-    from hfvlab.campaign.execute import build_runs, simulate_padded
+    from hfvlab.campaign.execute import simulate_padded
     from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.scenarios.build import build
     from hfvlab.scenarios.load import ScenarioError, scenario_to_toml
     from hfvlab.sim.solution import summary, to_dataset, write_atomic
     from hfvlab.vehicle.parameters import provenance_note
@@ -414,7 +415,7 @@ def replay(
     name = controller or spec.controllers[0]
     run_sc, drawn = run_scenario(sc, spec.seed, run)
     try:
-        _, [(b, _)] = build_runs(scenario_to_toml(sc), name, [run], spec.seed)
+        b = build(run_sc, name, str(Path(campaign) / "scenario.toml"), check_initial=False)
     except ScenarioError as e:
         fail(str(e))
     recs, st = simulate_padded([b], spec.batch)  # the campaign's kernel: identical numbers

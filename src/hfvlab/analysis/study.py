@@ -22,7 +22,7 @@ from hfvlab._io import write_text_atomic
 from hfvlab.analysis.metrics import iae
 from hfvlab.campaign.rows import metrics, status_fields
 from hfvlab.scenarios.build import build
-from hfvlab.scenarios.load import apply_override, scenario_to_toml, validate
+from hfvlab.scenarios.load import apply_override, parse_overrides, scenario_to_toml, validate
 from hfvlab.scenarios.schema import Scenario
 from hfvlab.sim.engine import simulate_batch, stack_setups
 from hfvlab.sim.solution import to_dataset, write_atomic
@@ -57,8 +57,8 @@ def exogenous_disturbances(b) -> np.ndarray:
     gm = gauss_markov_path(s.noise, s.noise_period, s.gm_gain, cfg.dt, cfg.n_steps,
                            cfg.log_every)  # fmt: skip
     t = np.arange(gm.shape[0]) * cfg.dt * cfg.log_every
-    sin = np.stack([np.asarray(sinusoid_at(tt, s.sin_t_start, s.sin_amp_V, s.sin_amp_h,
-                                           s.sin_omega)) for tt in t])  # fmt: skip
+    # sinusoid_at is elementwise in t: one call for all the logged times, (5, n) -> (n, 5)
+    sin = np.asarray(sinusoid_at(t, s.sin_t_start, s.sin_amp_V, s.sin_amp_h, s.sin_omega)).T
     return np.asarray(s.gm_on * s.gm_scale * gm) + float(s.sin_on) * sin
 
 
@@ -71,12 +71,10 @@ class StudyRun:
 
 
 def variant(sc: Scenario, sets: list[str], source: str) -> Scenario:
+    """``sc`` with the dotted ``--set``-style overrides ``sets`` applied."""
     doc = sc.model_dump(mode="python")
-    for s in sets:
-        k, v = s.split("=", 1)
-        import tomllib
-
-        apply_override(doc, k, tomllib.loads(f"v = {v}")["v"])
+    for k, v in parse_overrides(sets):
+        apply_override(doc, k, v)
     return validate(doc, source)
 
 

@@ -23,7 +23,7 @@ from hfvlab.scenarios.load import scenario_to_toml
 from hfvlab.scenarios.schema import Scenario
 
 from .execute import run_batch
-from .store import read_rows, write_rows
+from .store import read_rows, sort_rows, write_rows
 
 INLINE = "inline"  # --scheduler value: run the batches in this process, without Dask
 
@@ -153,8 +153,7 @@ def run_campaign(
             client.close()
             if cluster is not None:
                 cluster.close()
-    order = {c: k for k, c in enumerate(ctrls)}
-    return sorted(rows, key=lambda r: (r["run"], order[r["controller"]]))
+    return sort_rows(rows, ctrls)
 
 
 def load_campaign(out: Path) -> tuple[Scenario, CampaignSpec]:

@@ -13,6 +13,7 @@ import numpy as np
 
 from hfvlab.analysis.metrics import envelope_margin, iae, maca, maca_rate, rmse
 from hfvlab.reference.envelopes import ENVELOPE_STATES
+from hfvlab.sim.solution import status_of
 from hfvlab.vehicle.parameters import COEFFICIENT_NAMES
 
 from .sampling import FAULT_COLUMNS
@@ -27,19 +28,17 @@ COLUMNS = (
     "run", "controller", "seed", "status", "event_state", "event_time", "t_end",
     *METRIC_COLUMNS, *FAULT_COLUMNS, *[f"sigma_{c}" for c in COEFFICIENT_NAMES],
 )  # fmt: skip
-STATUS_NAMES = ("ok", "constraint_violated", "left_envelope", "diverged")
 
 
 def status_fields(st: dict, i: int) -> dict:
-    """status, event_state, event_time of member i of a batch's status dict."""
-    code = int(np.asarray(st["status"])[i])
-    div_t = float(np.asarray(st["diverged_t"])[i])
-    ev_t = float(np.asarray(st["envelope_t"])[i])
-    ev_x = int(np.asarray(st["envelope_state"])[i])
-    if code in (1, 2):
-        return dict(status=STATUS_NAMES[code], event_state=ENVELOPE_STATES[ev_x], event_time=ev_t)
-    if code == 3:
-        return dict(status="diverged", event_state="", event_time=div_t)
+    """status, event_state, event_time of member i of a batch's status dict (the first
+    event: the envelope for constraint_violated / left_envelope, else the divergence)."""
+    s = status_of(st, i)
+    if s["status"] in ("constraint_violated", "left_envelope"):
+        return dict(status=s["status"], event_state=s["envelope_state"],
+                    event_time=s["envelope_time"])  # fmt: skip
+    if s["status"] == "diverged":
+        return dict(status="diverged", event_state="", event_time=s["diverged_time"])
     return dict(status="ok", event_state="", event_time=math.nan)
 
 

@@ -45,10 +45,15 @@ def read_rows(path: Path) -> list[dict]:
         return [parse_row(r) for r in reader]
 
 
+def sort_rows(rows: list[dict], controllers: list[str]) -> list[dict]:
+    """``rows`` sorted by (run, order of ``controllers``): the order of ``runs.csv``."""
+    order = {c: k for k, c in enumerate(controllers)}
+    return sorted(rows, key=lambda r: (r["run"], order.get(r["controller"], math.inf)))
+
+
 def write_rows(path: Path, rows: list[dict], controllers: list[str]) -> None:
     """Write all ``rows`` sorted by (run, order of ``controllers``), atomically."""
-    order = {c: k for k, c in enumerate(controllers)}
-    rows = sorted(rows, key=lambda r: (r["run"], order.get(r["controller"], math.inf)))
+    rows = sort_rows(rows, controllers)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)

@@ -85,12 +85,7 @@ def correlations(rows: list[dict], controller: str) -> list[tuple[str, float]]:
 
 
 def plot_distributions(rows: list[dict], controllers, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from hfvlab.analysis.plots import save_atomic
+    from hfvlab.analysis.plots import plt, save_atomic  # headless (Agg) backend
 
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, (m, label) in zip(axes.flat, BOX_METRICS, strict=True):
@@ -109,12 +104,7 @@ def plot_distributions(rows: list[dict], controllers, path: Path) -> Path:
 
 
 def plot_rates(rows: list[dict], controllers, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from hfvlab.analysis.plots import save_atomic
+    from hfvlab.analysis.plots import plt, save_atomic  # headless (Agg) backend
 
     fig, ax = plt.subplots(figsize=(7, 4))
     w = 0.38
