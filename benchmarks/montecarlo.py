@@ -6,6 +6,11 @@ workers compile once; the first campaign's time includes that compile. The singl
 ``hfvlab.sim.engine.simulate`` in this process, after its compile. Peak memory is the largest
 resident set of each worker (ru_maxrss) and of this process. Prints its figures; not a test.
 
+Every run flies the whole scenario (``montecarlo.stop_at_event = false``) unless
+``--stop-at-event`` is given: a campaign's default ends a batch once each of its runs has had
+its first event, which makes campaigns of failing runs much cheaper but says nothing of the
+cost of runs that fly to the end.
+
 Run: .venv/bin/python benchmarks/montecarlo.py [--sizes 1,16,64,256] [--batch 16]
 """
 
@@ -38,8 +43,15 @@ def main() -> None:
     ap.add_argument("--sizes", default="1,16,64,256")
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--duration", type=float, default=None, help="override the duration [s]")
+    ap.add_argument(
+        "--stop-at-event",
+        action="store_true",
+        help="end batches at their runs' first events (campaign default); without "
+        "it every run flies the whole scenario, the cost the targets are about",
+    )
     a = ap.parse_args()
     sets = [f"duration={a.duration}"] if a.duration else []
+    sets.append(f"montecarlo.stop_at_event={str(a.stop_at_event).lower()}")
     sc = load_scenario(a.scenario, sets)
 
     b = build(sc, a.controller, a.scenario)

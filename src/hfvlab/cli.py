@@ -418,7 +418,8 @@ def replay(
         b = build(run_sc, name, str(Path(campaign) / "scenario.toml"), check_initial=False)
     except ScenarioError as e:
         fail(str(e))
-    recs, st = simulate_padded([b], spec.batch)  # the campaign's kernel: identical numbers
+    # the campaign's kernel (batch size, stop_at_event): identical numbers
+    recs, st = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
     recs, st = jax.tree_util.tree_map(lambda a: a[0], (recs, st))
     ds = to_dataset(
         recs, st, b.controller, scenario_to_toml(run_sc),

@@ -39,13 +39,30 @@ def test_64_run_campaign_equals_the_runs_one_at_a_time(tmp_path):
     toml = scenario_to_toml(sc)
     for r in rows:
         _, [(b, _)] = build_runs(toml, "pfcc", [r["run"]], spec.seed)
-        recs, st = simulate_padded([b], spec.batch)
+        recs, st = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
         alone = {**status_fields(st, 0)}
         alone.update(metrics(recs, 0, alone["event_time"], sc.montecarlo.settle_time))
         assert alone["status"] == r["status"]
         for m in METRIC_COLUMNS:
             a, c = alone[m], r[m]
             assert (math.isnan(a) and math.isnan(c)) or abs(a - c) <= 1e-12 * max(1.0, abs(a)), m
+
+
+def test_stopping_a_batch_at_its_events_leaves_the_rows_unchanged(tmp_path):
+    """montecarlo.stop_at_event (the default) ends a batch once each run in it has had its
+    first event; the rows use metrics up to that event, so they equal those of runs flown
+    to the end (here PFCC leaves an envelope within about a second on every draw)."""
+    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=1, batch=2)
+    rows = {}
+    for stop in (True, False):
+        sc = short("duration=3.0", f"montecarlo.stop_at_event={str(stop).lower()}")
+        rows[stop] = run_campaign(tmp_path / str(stop), sc, spec, scheduler=INLINE)
+    assert any(r["status"] != "ok" for r in rows[True])  # the early end is exercised
+    for a, c in zip(rows[True], rows[False], strict=True):
+        assert (a["status"], a["event_state"]) == (c["status"], c["event_state"])
+        for m in (*METRIC_COLUMNS, "event_time"):
+            x, y = a[m], c[m]
+            assert (math.isnan(x) and math.isnan(y)) or abs(x - y) <= 1e-12 * max(1, abs(x)), m
 
 
 def test_existing_campaign_is_not_overwritten_and_resume_checks_arguments(tmp_path):

@@ -36,25 +36,47 @@ def test_printed_form_is_the_paper_and_ends_with_a_clear_status():
     assert np.all(np.isfinite(np.asarray(recs["x"])))
 
 
-def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
-    """Paper scenario without the aerodynamic uncertainty and disturbances, first 20 s:
-    every s_x strictly inside (-k_L, k_H) at every logged step, and V, h track."""
-    sc = load_scenario(PAPER, ["duration=20"] + QUIET)
-    b = build(sc)
-    recs, st = simulate(b.controller, b.config, b.setup)
-    assert status_of(st)["status"] == "ok"
+def _inside_every_envelope(recs):
     s, kL, kH = (np.asarray(recs[k]) for k in ("s", "k_L", "k_H"))
     for j, x in enumerate(ENVELOPE_STATES):
         assert np.all((-kL[:, j] < s[:, j]) & (s[:, j] < kH[:, j])), x
-    t = np.asarray(recs["t"])
-    z = np.asarray(recs["z"])
+
+
+def _working_form_run(overrides):
+    """The working form on the paper scenario with ``overrides``: status ok and every s_x
+    strictly inside (-k_L, k_H) at every logged step; returns t, z."""
+    b = build(load_scenario(PAPER, overrides))
+    recs, st = simulate(b.controller, b.config, b.setup)
+    assert status_of(st)["status"] == "ok"
+    _inside_every_envelope(recs)
+    return np.asarray(recs["t"]), np.asarray(recs["z"])
+
+
+def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
+    """Paper scenario without the aerodynamic uncertainty and disturbances, first 20 s:
+    every envelope kept, and V, h track."""
+    t, z = _working_form_run(["duration=20"] + QUIET)
     late = t > 10.0
-    # measured with the working gains: |z_V| < 0.09 ft/s and |z_h| falling from 0.75 ft
-    # to 0.48 ft over 10..20 s (a slow altitude loop: kappa_h2 = 0.022); the envelope of
-    # s_h at 10 s is (-1.17, 0.19) ft, the compensator chi_gamma absorbs the difference
-    assert np.max(np.abs(z[late, 0])) < 0.1
+    # measured with the working gains: |z_V| < 1e-3 ft/s after 10 s, and |z_h| falling from
+    # 0.71 ft to 0.52 ft over 10..20 s (a slow altitude loop: kappa_h2 = 0.022); the envelope
+    # of s_h at 10 s is (-1.17, 0.19) ft, the compensator chi_gamma absorbs the difference
+    assert np.max(np.abs(z[late, 0])) < 0.01
     assert np.max(np.abs(z[late, 1])) < 1.0
     assert abs(z[-1, 1]) < 0.8 * abs(z[np.argmax(late), 1])
+
+
+def test_working_form_flies_through_the_paper_fault():
+    """The faults of §5 (elevator 1 at 60 % with a -2 deg bias, Phi at 80 % + 0.1) moved
+    from t = 100 s to t = 5 s, without uncertainty and disturbances: every envelope kept,
+    and V, h still tracked after the fault. (The full-length quiet scenario, fault at 100 s,
+    is ok too: docs/pfcc-diagnosis.md §4; it takes too long here.)"""
+    t, z = _working_form_run(["duration=15", "faults.elevator1.t_begin=5",
+                              "faults.Phi.t_begin=5"] + QUIET)  # fmt: skip
+    after = t > 7.0
+    # measured: after the fault |z_V| <= 0.10 ft/s (the V envelope is (-0.52, 0.11) ft/s
+    # at 15 s) and |z_h| falls from 0.64 ft at 7 s to 0.21 ft at 15 s
+    assert np.max(np.abs(z[after, 0])) < 0.2
+    assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 
 
 def test_bounds_command(tmp_path):

@@ -10,7 +10,7 @@ from hfvlab.control.pfcc import SWITCHES
 from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.schema import Scenario
-from hfvlab.sim.engine import simulate_batch, stack_setups
+from hfvlab.sim.engine import simulate_many
 from hfvlab.sim.solution import status_of
 
 
@@ -32,7 +32,7 @@ def run_ablation(sc: Scenario, source: str = "scenario") -> list[dict]:
         built = built or b
         setups.append(b.setup)
         rows.append({"variant": label})
-    recs, st = simulate_batch(built.controller, built.config, stack_setups(setups))
+    recs, st = simulate_many(built.controller, built.config, setups)
     t = np.asarray(recs["t"])[0]
     for i, row in enumerate(rows):
         s = status_of(st, i)

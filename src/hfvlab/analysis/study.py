@@ -24,7 +24,7 @@ from hfvlab.campaign.rows import metrics, status_fields
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import apply_override, parse_overrides, scenario_to_toml, validate
 from hfvlab.scenarios.schema import Scenario
-from hfvlab.sim.engine import simulate_batch, stack_setups
+from hfvlab.sim.engine import simulate_many
 from hfvlab.sim.solution import to_dataset, write_atomic
 from hfvlab.vehicle.parameters import provenance_note
 
@@ -93,8 +93,8 @@ def run_study(sc: Scenario, source: str, progress=None) -> list[StudyRun]:
             names = ", ".join(f"{m[1]}/{m[0]}" for m in members)
             progress(f"{ctrl}: {len(members)} runs of {sc.duration:g} s ({names})")
         builts = [build(m[2], ctrl, source) for m in members]
-        recs, st = simulate_batch(builts[0].controller, builts[0].config,
-                                  stack_setups([b.setup for b in builts]))  # fmt: skip
+        recs, st = simulate_many(builts[0].controller, builts[0].config,
+                                 [b.setup for b in builts])  # fmt: skip
         for i, ((case, label, msc), b) in enumerate(zip(members, builts, strict=True)):
             row = {"controller": label, **status_fields(st, i)}
             row.update(metrics(recs, i, row["event_time"], msc.montecarlo.settle_time))

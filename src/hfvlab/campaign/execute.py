@@ -10,6 +10,7 @@ while kernels of different batch sizes may differ in the last bits (docs/decisio
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 
 from hfvlab.scenarios.build import build
@@ -31,21 +32,23 @@ def build_runs(scenario_toml: str, controller: str, indices, master: int):
     return sc, out
 
 
-def simulate_padded(builts, batch: int):
-    """Records and status of ``builts`` run as one vmap batch padded to ``batch`` members."""
+def simulate_padded(builts, batch: int, stop_at_event: bool = False):
+    """Records and status of ``builts`` run as one vmap batch padded to ``batch`` members;
+    ``stop_at_event``: the batch ends once every member has had its first event."""
     if not 1 <= len(builts) <= batch:
         raise ValueError(f"{len(builts)} runs do not fit a batch of {batch}")
     setups = [b.setup for b in builts]
     setups += [setups[-1]] * (batch - len(setups))
     b0 = builts[0]
-    return simulate_batch(b0.controller, b0.config, stack_setups(setups))
+    cfg = dataclasses.replace(b0.config, stop_at_event=bool(stop_at_event))
+    return simulate_batch(b0.controller, cfg, stack_setups(setups))
 
 
 def run_batch(scenario_toml: str, controller: str, indices: list[int], master: int,
               batch: int) -> list[dict]:  # fmt: skip
     """Run ``indices`` of the campaign with ``controller``; one row dict per run."""
     sc, runs = build_runs(scenario_toml, controller, indices, master)
-    recs, st = simulate_padded([b for b, _ in runs], batch)
+    recs, st = simulate_padded([b for b, _ in runs], batch, sc.montecarlo.stop_at_event)
     rows = []
     for k, (i, (b, drawn)) in enumerate(zip(indices, runs, strict=True)):
         row = {"run": int(i), "controller": controller, **status_fields(st, k)}

@@ -244,6 +244,14 @@ class ConventionalBackstepping(AbstractController):
             fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
             delta = (rest_Q - fQ_m) / gq
             Phi_cmd = (rest_V - fV_m) / gv
+            if cp.observer:
+                # the observer's model sees the positions of the commands actually sent, or
+                # its d_hat absorbs the correction above and biases the laws that cancel it
+                Phi_m, de_m = sig.actuate(
+                    jnp.stack([delta / cp.zeta_sum, delta / cp.zeta_sum, Phi_cmd])
+                )
+                fV_m = _dot(rv.zeta, velocity_regressors(nom, x, de_m).f)
+                fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
 
         cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_cmd])
         f_filters = fixed_time_filter(jnp.stack([c[0:6:2], c[1:6:2]]), cmd, cp.filt)

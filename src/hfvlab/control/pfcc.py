@@ -11,7 +11,10 @@ Two forms, chosen with the parameter ``form``:
     The printed laws with a small set of documented changes, each a switch that can be
     turned off alone (``--set gains.pfcc.SWITCH=false``). docs/pfcc-diagnosis.md gives the
     evidence for each, and states plainly how far the working form gets: on this model it
-    does NOT yet keep every envelope over the whole paper scenario.
+    keeps every envelope over the whole paper scenario with its faults but without the
+    aerodynamic uncertainty and disturbances; with the disturbances of §5 it leaves an
+    envelope at 48 s, with the ±30 % uncertainty within the first second. It does NOT yet
+    keep every envelope over the whole paper scenario.
 
     - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
       form is zero at Z = 0, so the trim inputs could only come from standing errors; the
@@ -27,22 +30,24 @@ Two forms, chosen with the parameter ``form``:
       printed rho Z u gives the loop Z -> xi_hat -> u -> Z a frequency |u| sqrt(rho), about
       50 rad/s in the thrust loop, where u_V carries the whole drag feedforward.
     - ``zero_delay_feedback``: f_V needs delta_e and f_Q needs Phi, which the same laws
-      command; one fixed-point pass through the actuators replaces positions measured one
-      integration step earlier, a delay that destabilised the thrust-pitch coupling.
+      command; a fixed-point pass through the actuators (``zero_delay_passes``) replaces
+      positions measured one integration step earlier, a delay that destabilised the
+      thrust-pitch coupling.
+    - ``disturbance_observer`` (not in the paper): one extended-state observer per channel
+      estimates the lumped d_x of (4)-(5) (flexible-mode forces, Delta_x, the model error)
+      from the measured states, and each law cancels its estimate (+ phi d_hat in its c);
+      without it the Gauss-Markov disturbances of (17) push the run out at 6.8 s.
     - gains (``WORKING_GAINS``): the loops reordered into a bandwidth hierarchy (Q fastest,
       h slowest) and the command filters made faster than the loops they feed.
 
-    Options off in both forms: ``smooth_compensator`` (sgn in (9) -> sg(.|eps_chi)),
-    ``virtual_limits`` (magnitude limits before the filters) and ``disturbance_observer``
-    (not in the paper: one observer per channel estimates the lumped d_x of (4)-(5) from
-    the measured states, and each law cancels its estimate, + phi d_hat in its c). Measured
-    (docs/pfcc-diagnosis.md): the first two do not help here; the observer makes the runs
-    with the ±30 % uncertainty last 10 times longer (with the plant-trimmed start and the
-    plant-calibrated ganging) but the run without uncertainty fail earlier, at 35 s.
+    Options off in both forms: ``smooth_compensator`` (sgn in (9) -> sg(.|eps_chi)) and
+    ``virtual_limits`` (magnitude limits before the filters); measured
+    (docs/pfcc-diagnosis.md), they do not help here.
 
-Controller state (16): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
-Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi] and
-robust-term estimates [vartheta_V, vartheta_h, vartheta_gamma, vartheta_alpha, vartheta_Q].
+Controller state (26): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
+Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi],
+robust-term estimates [vartheta_V, vartheta_h, vartheta_gamma, vartheta_alpha, vartheta_Q]
+and the observer's [x_hat_*, d_hat_*] for V, h, gamma, alpha, Q (constant when it is off).
 """
 
 from __future__ import annotations
@@ -92,6 +97,9 @@ PAPER_GAINS = dict(
     observer_init="measured",
     # channels whose d_hat the laws use, order V, h, gamma, alpha, Q
     observer_channels=[True, True, True, True, True],
+    # fixed-point passes of zero_delay_feedback (1: one pass; more approach the joint
+    # solution for Phi and delta_e when their coupling through f_V and f_Q is strong)
+    zero_delay_passes=1,
 )  # fmt: skip
 
 #: The changes the working form makes, each a switch that can be turned off alone.
@@ -101,20 +109,22 @@ SWITCHES = (
     "leak_to_nominal",
     "normalized_adaptation",
     "zero_delay_feedback",
+    "disturbance_observer",
 )
 #: Further changes available as options, off in both forms (the ablation showed that they do
 #: not help on the paper scenario: docs/pfcc-diagnosis.md).
-OPTIONAL_SWITCHES = ("smooth_compensator", "virtual_limits", "disturbance_observer")
+OPTIONAL_SWITCHES = ("smooth_compensator", "virtual_limits")
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
-    # found by a random search over log-uniform ranges (docs/pfcc-diagnosis.md), rounded;
-    # the loops are reordered into a bandwidth hierarchy and the filters made faster than
-    # the loops they feed
-    kappa_V1=0.12, kappa_V2=0.24, kappa_h1=0.2, kappa_h2=0.022,
-    kappa_gamma1=0.38, kappa_gamma2=2.7, kappa_alpha1=0.3, kappa_alpha2=2.2,
-    kappa_Q1=1.9, kappa_Q2=1.9, sigma_x=32.0, eps=0.15, nu=1.0,
-    filter_speed_gamma=3.3, filter_speed_alpha=50.0, filter_speed_Q=40.0,
+    # from local random searches around a bandwidth hierarchy (docs/pfcc-diagnosis.md §2),
+    # rounded: a pitch-rate loop of ~26 rad/s (kappa_Q2 l1 nu^(q-1)), an attack-angle loop
+    # of ~5 rad/s, a flight-path loop of ~4 rad/s and a slow altitude loop; the alpha and Q
+    # filters 80 times faster than §5's
+    kappa_V1=0.1, kappa_V2=3.0, kappa_h1=0.2, kappa_h2=0.022,
+    kappa_gamma1=0.09, kappa_gamma2=2.7, kappa_alpha1=0.8, kappa_alpha2=3.5,
+    kappa_Q1=1.9, kappa_Q2=22.0, sigma_x=32.0, eps=0.32, nu=0.54,
+    filter_speed_gamma=2.3, filter_speed_alpha=80.0, filter_speed_Q=80.0,
     c1_gamma=1.55, c1_alpha=1.18, c1_Q=1.07,
 )  # fmt: skip
 
@@ -184,6 +194,8 @@ class PFCCParams:
     observer: bool = field(metadata=dict(static=True))
     obs_omega: float  # observer bandwidth [rad/s] (control.lumped_observer)
     obs_mask: jnp.ndarray  # (5,) 1.0 where the laws use d_hat
+    # fixed-point passes of zero_delay_feedback through the actuators (static: unrolled)
+    zd_passes: int = field(default=1, metadata=dict(static=True))
 
 
 class PFCC(AbstractController):
@@ -268,6 +280,7 @@ class PFCC(AbstractController):
             observer=bool(prm["disturbance_observer"]),
             obs_omega=prm["observer_omega"],
             obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
+            zd_passes=int(prm["zero_delay_passes"]),
         )  # fmt: skip
         if len(prm["observer_channels"]) != 5:
             raise ControllerError("observer_channels must have 5 entries (V, h, gamma, alpha, Q)")
@@ -372,17 +385,28 @@ class PFCC(AbstractController):
             # command; one fixed-point pass with the positions the commands produce replaces
             # the positions measured one step earlier (a one-step delay destabilises the
             # thrust-pitch coupling at dt = 1 ms, docs/pfcc-diagnosis.md)
-            Phi_now, de_now = sig.actuate(
-                jnp.stack([delta_cmd / cp.zeta_sum, delta_cmd / cp.zeta_sum, Phi_cmd])
-            )
             use = cp.zero_delay
-            fV_new = _dot(rv.zeta, velocity_regressors(nom, x, de_now).f)
-            fQ_new = _dot(rq.zeta, pitch_regressors(nom, x, Phi_now).f)
-            u_V = u_V + use * phi[0] * (fV_new - fV)
-            u_Q = u_Q + use * phi[4] * (fQ_new - fQ)
-            Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
-            delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
+            u_V0, u_Q0 = u_V, u_Q
+            for _ in range(cp.zd_passes):
+                Phi_now, de_now = sig.actuate(
+                    jnp.stack([delta_cmd / cp.zeta_sum, delta_cmd / cp.zeta_sum, Phi_cmd])
+                )
+                fV_new = _dot(rv.zeta, velocity_regressors(nom, x, de_now).f)
+                fQ_new = _dot(rq.zeta, pitch_regressors(nom, x, Phi_now).f)
+                u_V = u_V0 + use * phi[0] * (fV_new - fV)
+                u_Q = u_Q0 + use * phi[4] * (fQ_new - fQ)
+                Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
+                delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
             Phi_m, de_m, fV_m, fQ_m = Phi_now, de_now, fV_new, fQ_new
+            if cp.observer:
+                # the observer's model must see the positions of the commands actually sent
+                # (the last pass's), or its d_hat absorbs the last correction and biases
+                # every law that cancels it (a standing velocity error of ~0.5 ft/s)
+                Phi_m, de_m = sig.actuate(
+                    jnp.stack([delta_cmd / cp.zeta_sum, delta_cmd / cp.zeta_sum, Phi_cmd])
+                )
+                fV_m = _dot(rv.zeta, velocity_regressors(nom, x, de_m).f)
+                fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
 
         # disturbance_observer: x_hat_dot = model of (4)-(5) + d_hat + l1 (x - x_hat),
         # d_hat_dot = l2 (x - x_hat), one per channel, on the nominal regressors and the

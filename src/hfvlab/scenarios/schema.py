@@ -246,6 +246,12 @@ class MonteCarlo(Strict):
     )
     noise: bool = Field(True, description="draw the disturbance noise per run (else seed 0's)")
     settle_time: float = Field(50.0, ge=0, description="largest |z| is taken after this [s]")
+    stop_at_event: bool = Field(
+        True,
+        description="end a batch once each of its runs has had its first event (the rows "
+        "use metrics up to the first event, so they do not change); false flies every run "
+        "to the end",
+    )
     fault: FaultSampling = Field(default_factory=FaultSampling)
 
     @model_validator(mode="after")

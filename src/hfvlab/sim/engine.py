@@ -23,12 +23,14 @@ event is the run's status; a batch member that fails does not affect the others.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
 from hfvlab.actuators.faults import FaultArrays, fault_factors
@@ -81,6 +83,9 @@ class SimConfig:
     log_every: int = 10
     control_every: int = 0  # 0: continuous-time
     constrained: tuple[bool, ...] = field(default=(True, True, True, True, True))
+    # end the run (in a batch: the batch) once it has had its first event (envelope left,
+    # constraint violated or diverged); the records after it repeat the last one logged
+    stop_at_event: bool = False
 
 
 def _split(z):
@@ -187,17 +192,24 @@ def _record(setup, t, z, out: ControlOutput, pos, dist, ex: Exo):
     }
 
 
-def _make_run(ctrl: AbstractController, cfg: SimConfig):
+def _make_parts(ctrl: AbstractController, cfg: SimConfig):
+    """The three pieces of a run: ``start(setup)`` -> carry at t = 0; ``advance(setup, carry,
+    n_blocks)`` -> (carry, records of n_blocks log blocks); ``finish(setup, carry, recs)``
+    -> (records with the final point, status). A whole run is their composition."""
     dt = cfg.dt
     constrained = jnp.asarray(cfg.constrained)
     sampled = cfg.control_every > 0
 
-    def run(setup: SimSetup):
+    def start(setup: SimSetup):
         z0 = jnp.concatenate([setup.x0, jnp.zeros(N_GM), setup.c0])
         held0 = setup.u_held0
+        out0 = _evaluate_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
+        return (z0, held0, out0, jnp.asarray(0, dtype=jnp.int64), jnp.inf, jnp.inf,
+                jnp.asarray(-1, dtype=jnp.int64))  # fmt: skip
+
+    def advance(setup: SimSetup, carry, n_blocks: int):
         ex_at = jax.vmap(exo_at, in_axes=(None, 0))
         pick = lambda tree, i: jax.tree_util.tree_map(lambda a: a[i], tree)
-        out0 = _evaluate_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
 
         def step(carry, exs):
             z, held, out_h, n, div_t, ev_t, ev_state = carry
@@ -261,10 +273,9 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
             carry, _ = jax.lax.scan(step, carry, xs, length=L)
             return carry, rec
 
-        n_blocks = cfg.n_steps // cfg.log_every
-        init = (z0, held0, out0, jnp.asarray(0, dtype=jnp.int64), jnp.inf, jnp.inf,
-                jnp.asarray(-1, dtype=jnp.int64))  # fmt: skip
-        carry, recs = jax.lax.scan(block, init, None, length=n_blocks)
+        return jax.lax.scan(block, carry, None, length=n_blocks)
+
+    def finish(setup: SimSetup, carry, recs):
         z, held, out_h, n, div_t, ev_t, ev_state = carry
         t_end = n * dt
         ex_end = exo_at(setup, t_end)
@@ -280,7 +291,65 @@ def _make_run(ctrl: AbstractController, cfg: SimConfig):
         return recs, {"status": status, "diverged_t": div_t, "envelope_t": ev_t,
                       "envelope_state": ev_state}  # fmt: skip
 
+    return start, advance, finish
+
+
+def _make_run(ctrl: AbstractController, cfg: SimConfig):
+    start, advance, finish = _make_parts(ctrl, cfg)
+    n_blocks = cfg.n_steps // cfg.log_every
+
+    def run(setup: SimSetup):
+        carry, recs = advance(setup, start(setup), n_blocks)
+        return finish(setup, carry, recs)
+
     return run
+
+
+def _chunk_blocks(n_blocks: int, most: int = 500) -> int:
+    """The largest divisor of n_blocks not above ``most`` (log blocks per chunk)."""
+    return max(d for d in range(1, min(n_blocks, most) + 1) if n_blocks % d == 0)
+
+
+def _run_in_chunks(ctrl: AbstractController, cfg: SimConfig, setups: SimSetup):
+    """A batch run as a Python loop over chunks of log blocks, each chunk one compiled
+    ``vmap`` of the block scan; with ``cfg.stop_at_event`` the loop ends after the chunk in
+    which every member has had its first event (envelope, constraint, divergence).
+
+    Stopped or not, the chunks are the same kernel, so a member's records up to its first
+    event are the same to the last bit (tested). The records of the chunks not run repeat the
+    last one logged, on the true time grid; the status is that of the first event, as in a
+    run flown to the end. The loop's host round trip per chunk (5 s of flight) costs nothing
+    measurable.
+    """
+    # stopping or not, the same compiled kernels
+    key = (type(ctrl), ctrl.name, dataclasses.replace(cfg, stop_at_event=False), "chunks")
+    if key not in _CACHE:
+        start, advance, finish = _make_parts(ctrl, cfg)
+        n_blocks = cfg.n_steps // cfg.log_every
+        per = _chunk_blocks(n_blocks)
+        adv = jax.jit(jax.vmap(lambda s, c: advance(s, c, per)))
+        _CACHE[key] = (jax.jit(jax.vmap(start)), adv, jax.jit(jax.vmap(finish)), per, n_blocks)
+    start_b, adv_b, finish_b, per, n_blocks = _CACHE[key]
+    carry = start_b(setups)
+    parts, done = [], 0
+    while done < n_blocks:
+        carry, recs = adv_b(setups, carry)
+        parts.append(recs)
+        done += per
+        div_t, ev_t = np.asarray(carry[4]), np.asarray(carry[5])
+        if cfg.stop_at_event and np.all(np.isfinite(div_t) | np.isfinite(ev_t)):
+            break
+    recs = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a, axis=1), *parts)
+    recs, status = finish_b(setups, carry, recs)
+    missing = n_blocks + 1 - recs["t"].shape[1]
+    if missing:
+        # the time grid goes on to the end; every other record repeats the last one
+        recs = jax.tree_util.tree_map(
+            lambda a: jnp.concatenate([a, jnp.repeat(a[:, -1:], missing, axis=1)], axis=1), recs
+        )
+        grid = (jnp.arange(n_blocks + 1, dtype=jnp.int64) * cfg.log_every) * cfg.dt
+        recs["t"] = jnp.broadcast_to(grid, recs["t"].shape)
+    return recs, status
 
 
 _CACHE: dict = {}
@@ -298,14 +367,40 @@ def compiled_runner(ctrl: AbstractController, cfg: SimConfig, batched: bool = Fa
 
 def simulate(ctrl: AbstractController, cfg: SimConfig, setup: SimSetup):
     """One run. Returns (records dict of arrays, status dict)."""
+    if cfg.stop_at_event:  # as a batch of one
+        one = jax.tree_util.tree_map(lambda a: jnp.asarray(a)[None], setup)
+        out = _run_in_chunks(ctrl, cfg, one)
+        return jax.tree_util.tree_map(lambda a: a[0], out)
     return compiled_runner(ctrl, cfg)(setup)
 
 
 def simulate_batch(ctrl: AbstractController, cfg: SimConfig, setups: SimSetup):
-    """A batch of runs: every leaf of ``setups`` has a leading batch axis."""
-    return compiled_runner(ctrl, cfg, batched=True)(setups)
+    """A batch of runs: every leaf of ``setups`` has a leading batch axis. With
+    ``cfg.stop_at_event`` the batch ends once each member has had its first event."""
+    return _run_in_chunks(ctrl, cfg, setups)
 
 
 def stack_setups(setups: list[SimSetup]) -> SimSetup:
     """Stack setups along a new leading axis for :func:`simulate_batch`."""
     return jax.tree_util.tree_map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *setups)
+
+
+def simulate_many(ctrl: AbstractController, cfg: SimConfig, setups: list[SimSetup]):
+    """Runs of a list of setups, batched where they can be: setups whose static structure
+    differs (a controller option that changes the compiled loop, such as PFCC's disturbance
+    observer) run in separate ``vmap`` batches. Returns records and statuses with a leading
+    batch axis in the order of ``setups``, as :func:`simulate_batch` does."""
+    groups: dict = {}
+    for i, s in enumerate(setups):
+        groups.setdefault(jax.tree_util.tree_structure(s), []).append(i)
+    if len(groups) == 1:
+        return simulate_batch(ctrl, cfg, stack_setups(setups))
+    parts, order = [], []
+    for idx in groups.values():
+        parts.append(simulate_batch(ctrl, cfg, stack_setups([setups[i] for i in idx])))
+        order.extend(idx)
+    inverse = np.argsort(np.asarray(order))
+    merge = lambda *a: jnp.concatenate(a)[inverse]
+    recs = jax.tree_util.tree_map(merge, *[p[0] for p in parts])
+    status = jax.tree_util.tree_map(merge, *[p[1] for p in parts])
+    return recs, status
