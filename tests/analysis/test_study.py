@@ -31,13 +31,18 @@ def test_study_files_and_tables(tmp_path):
         te = min(ds.attrs.get("envelope_time", math.inf), ds.attrs.get("diverged_time", math.inf))
         k = t < te
         k[0] = True
-        assert float(r3["iae_V"]) == np.float64(iae(t[k], ds["z_V"].values[k]))
-        assert float(r3["rmse_h"]) == np.float64(rmse(t[k], ds["z_h"].values[k]))
+        # a run whose first event comes within two log steps has no metrics (nan), as in
+        # hfvlab.campaign.rows.metrics (CICC and CIUC here, at 0.007-0.008 s)
+        want = (lambda f, *a: float(f(*a))) if k.sum() > 2 else (lambda f, *a: math.nan)
+        same = lambda a, b: (math.isnan(a) and math.isnan(b)) or a == b
+        assert same(float(r3["iae_V"]), want(iae, t[k], ds["z_V"].values[k]))
+        assert same(float(r3["rmse_h"]), want(rmse, t[k], ds["z_h"].values[k]))
         # delta_e in degrees, as the paper's Table 4
-        assert float(r4["maca_delta_e"]) == np.float64(
-            maca(t[k], np.degrees(ds["delta_e"].values[k]))
-        )
+        assert same(float(r4["maca_delta_e"]),
+                    want(maca, t[k], np.degrees(ds["delta_e"].values[k])))  # fmt: skip
         ds.close()
+    # at least one controller flies long enough for its metrics to be checked above
+    assert any(r["iae_V"] != "nan" for r in t3)
     report = (tmp_path / "report.md").read_text()
     assert "assumed" in report and "Table 3" in report
 

@@ -20,10 +20,11 @@ def test_stored_gains_are_the_written_procedure():
     want = fair_gains(PFCC().resolve_params(sc.params_for("pfcc")))
     for name in ("cicc", "ciuc"):
         assert sc.params_for(name) == want
-    # by hand from WORKING_GAINS: k_Q = kappa_Q2 l1 nu^(q-1) = 1.9 * 6/5 * 1 = 2.28;
-    # the Q filter at speed 40: a1 = (1 + 1) 40, a2 = (0.25 + 0.25) 40^2
-    assert want["k_Q"] == pytest.approx(2.28)
-    assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((80.0, 800.0))
+    # by hand from WORKING_GAINS: k_Q = kappa_Q2 l1 nu^(q-1) = 22 * 6/5 * 0.54^(-0.4)
+    # = 26.4 * 1.279506 = 33.7790; the Q filter at speed 80: a1 = (1 + 1) 80 = 160,
+    # a2 = (0.25 + 0.25) 80^2 = 3200
+    assert want["k_Q"] == pytest.approx(33.7790, rel=1e-5)
+    assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((160.0, 3200.0))
 
 
 def test_cicc_barrier_factor_is_the_gradient_of_the_log_blf():
