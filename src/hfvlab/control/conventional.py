@@ -46,7 +46,7 @@ from hfvlab._small import small_dot as _dot
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
-from hfvlab.control.lumped_observer import model_at, observer_derivatives
+from hfvlab.control.lumped_observer import drift_at_commands, model_at, observer_derivatives
 from hfvlab.vehicle.decomposition import (
     alpha_regressors,
     gamma_regressors,
@@ -237,21 +237,14 @@ class ConventionalBackstepping(AbstractController):
         Phi_m, de_m, fV_m, fQ_m = sig.Phi, sig.delta_e, fV, fQ
         if sig.actuate is not None:
             # f_V needs delta_e and f_Q needs Phi: one fixed-point pass through the actuators
-            Phi_m, de_m = sig.actuate(
-                jnp.stack([delta / cp.zeta_sum, delta / cp.zeta_sum, Phi_cmd])
-            )
-            fV_m = _dot(rv.zeta, velocity_regressors(nom, x, de_m).f)
-            fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
+            at = lambda d, P: drift_at_commands(sig.actuate, nom, x, rv, rq, d, P, cp.zeta_sum)
+            Phi_m, de_m, fV_m, fQ_m = at(delta, Phi_cmd)
             delta = (rest_Q - fQ_m) / gq
             Phi_cmd = (rest_V - fV_m) / gv
             if cp.observer:
                 # the observer's model sees the positions of the commands actually sent, or
                 # its d_hat absorbs the correction above and biases the laws that cancel it
-                Phi_m, de_m = sig.actuate(
-                    jnp.stack([delta / cp.zeta_sum, delta / cp.zeta_sum, Phi_cmd])
-                )
-                fV_m = _dot(rv.zeta, velocity_regressors(nom, x, de_m).f)
-                fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
+                Phi_m, de_m, fV_m, fQ_m = at(delta, Phi_cmd)
 
         cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_cmd])
         f_filters = fixed_time_filter(jnp.stack([c[0:6:2], c[1:6:2]]), cmd, cp.filt)

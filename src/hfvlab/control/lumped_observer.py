@@ -41,6 +41,17 @@ def model_at(nominal, x, Phi, delta_e):
     )  # fmt: skip
 
 
+def drift_at_commands(actuate, nominal, x, rv, rq, delta, Phi, zeta_sum):
+    """(Phi, delta_e, zeta_V^T f_V, zeta_Q^T f_Q) at the actuator positions that the elevator
+    command ``delta`` (the total, sent as delta / zeta_sum to each surface) and ``Phi``
+    produce now (``Signals.actuate``): f_V needs delta_e and f_Q needs Phi, which the same
+    laws command."""
+    Phi_p, de_p = actuate(jnp.stack([delta / zeta_sum, delta / zeta_sum, Phi]))
+    fV = _dot(rv.zeta, velocity_regressors(nominal, x, de_p).f)
+    fQ = _dot(rq.zeta, pitch_regressors(nominal, x, Phi_p).f)
+    return Phi_p, de_p, fV, fQ
+
+
 def observer_rhs(x5, xhat, dhat, model, omega):
     """(x_hat_dot, d_hat_dot) (5,) each."""
     e = x5 - xhat

@@ -63,7 +63,7 @@ from hfvlab.control.asymmetric_blf import asymmetric_blf
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
-from hfvlab.control.lumped_observer import model_at, observer_derivatives
+from hfvlab.control.lumped_observer import drift_at_commands, model_at, observer_derivatives
 from hfvlab.control.signed_power import sg, signed_power
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 from hfvlab.vehicle.decomposition import (
@@ -387,26 +387,18 @@ class PFCC(AbstractController):
             # thrust-pitch coupling at dt = 1 ms, docs/pfcc-diagnosis.md)
             use = cp.zero_delay
             u_V0, u_Q0 = u_V, u_Q
+            at = lambda d, P: drift_at_commands(sig.actuate, nom, x, rv, rq, d, P, cp.zeta_sum)
             for _ in range(cp.zd_passes):
-                Phi_now, de_now = sig.actuate(
-                    jnp.stack([delta_cmd / cp.zeta_sum, delta_cmd / cp.zeta_sum, Phi_cmd])
-                )
-                fV_new = _dot(rv.zeta, velocity_regressors(nom, x, de_now).f)
-                fQ_new = _dot(rq.zeta, pitch_regressors(nom, x, Phi_now).f)
+                _, _, fV_new, fQ_new = at(delta_cmd, Phi_cmd)
                 u_V = u_V0 + use * phi[0] * (fV_new - fV)
                 u_Q = u_Q0 + use * phi[4] * (fQ_new - fQ)
                 Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
                 delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
-            Phi_m, de_m, fV_m, fQ_m = Phi_now, de_now, fV_new, fQ_new
             if cp.observer:
                 # the observer's model must see the positions of the commands actually sent
                 # (the last pass's), or its d_hat absorbs the last correction and biases
                 # every law that cancels it (a standing velocity error of ~0.5 ft/s)
-                Phi_m, de_m = sig.actuate(
-                    jnp.stack([delta_cmd / cp.zeta_sum, delta_cmd / cp.zeta_sum, Phi_cmd])
-                )
-                fV_m = _dot(rv.zeta, velocity_regressors(nom, x, de_m).f)
-                fQ_m = _dot(rq.zeta, pitch_regressors(nom, x, Phi_m).f)
+                Phi_m, de_m, fV_m, fQ_m = at(delta_cmd, Phi_cmd)
 
         # disturbance_observer: x_hat_dot = model of (4)-(5) + d_hat + l1 (x - x_hat),
         # d_hat_dot = l2 (x - x_hat), one per channel, on the nominal regressors and the

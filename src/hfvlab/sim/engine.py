@@ -355,13 +355,13 @@ def _run_in_chunks(ctrl: AbstractController, cfg: SimConfig, setups: SimSetup):
 _CACHE: dict = {}
 
 
-def compiled_runner(ctrl: AbstractController, cfg: SimConfig, batched: bool = False):
-    """The jitted run function for this controller and configuration (cached)."""
+def compiled_runner(ctrl: AbstractController, cfg: SimConfig):
+    """The jitted single-run function for this controller and configuration (cached;
+    batches run through :func:`_run_in_chunks`)."""
     # controllers are stateless: the compiled loop depends on the class and the config only
-    key = (type(ctrl), ctrl.name, cfg, batched)
+    key = (type(ctrl), ctrl.name, cfg)
     if key not in _CACHE:
-        run = _make_run(ctrl, cfg)
-        _CACHE[key] = (jax.jit(jax.vmap(run)) if batched else jax.jit(run), ctrl)
+        _CACHE[key] = (jax.jit(_make_run(ctrl, cfg)), ctrl)
     return _CACHE[key][0]
 
 
