@@ -22,12 +22,12 @@ demo: install
 	$(BIN)/hfvlab run scenarios/paper.toml --controller lqr --out results/paper/lqr --plot
 
 test: install
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/python -m pytest -q
 
 lint: install
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
 
 bench: install
 	$(BIN)/python benchmarks/engine.py

@@ -151,7 +151,10 @@ def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = T
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
-    controller: Annotated[str | None, typer.Option(help="name or file.py:Class")] = None,
+    controller: Annotated[
+        str | None,
+        typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
+    ] = None,
     out: Annotated[str, typer.Option(help="output directory")] = "results/run",
     overrides: Overrides = None,
     plot: Annotated[bool, typer.Option("--plot", help="also write OUT/<controller>.png")] = False,
@@ -321,6 +324,44 @@ def reproduce(
 
 
 @app.command()
+def compare(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    controllers: Annotated[
+        str, typer.Option(help="comma-separated built-in names or path/to/file.py:Class")
+    ] = "pfcc,cicc,ciuc",
+    out: Annotated[str, typer.Option(help="output directory")] = "results/compare",
+    overrides: Overrides = None,
+) -> None:
+    """Any controllers on one scenario: the study's tables (IAE, RMSE, MACA) and figures."""
+    import time
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from hfvlab.analysis.compare import build_all, parse_controllers, run_compare, write_compare
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    t0 = time.perf_counter()
+    try:
+        specs = parse_controllers(controllers)
+        # every controller is built and checked before anything runs or is written
+        builts = build_all(sc, specs, scenario)
+    except ScenarioError as e:
+        fail(str(e))
+    with Console(stderr=True).status("compare") as status:
+        runs = run_compare(builts, specs, progress=lambda m: status.update(f"compare: {m}"))
+        status.update("compare: figures, tables, report")
+        report = write_compare(Path(out), runs, sc, scenario, time.perf_counter() - t0)
+    for r in runs:
+        ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
+              if r.row["status"] != "ok" else "")  # fmt: skip
+        typer.echo(f"{r.label:<13} {r.row['status']}{ev}; IAE V = {r.row['iae_V']:.4g} ft s, "
+                   f"h = {r.row['iae_h']:.4g} ft s")  # fmt: skip
+    typer.echo(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
+
+
+@app.command()
 def montecarlo(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
     runs: Annotated[int, typer.Option(help="number of runs N")] = 64,
@@ -400,10 +441,11 @@ def replay(
 
     from hfvlab.campaign.campaign import CampaignError, load_campaign
     from hfvlab.campaign.execute import simulate_padded
+    from hfvlab.campaign.rows import metrics, status_fields
     from hfvlab.campaign.sampling import run_scenario
     from hfvlab.scenarios.build import build
     from hfvlab.scenarios.load import ScenarioError, scenario_to_toml
-    from hfvlab.sim.solution import summary, to_dataset, write_atomic
+    from hfvlab.sim.solution import to_dataset, write_atomic
     from hfvlab.vehicle.parameters import provenance_note
 
     try:
@@ -419,8 +461,11 @@ def replay(
     except ScenarioError as e:
         fail(str(e))
     # the campaign's kernel (batch size, stop_at_event): identical numbers
-    recs, st = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
-    recs, st = jax.tree_util.tree_map(lambda a: a[0], (recs, st))
+    recs_b, st_b = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
+    # the row's own numbers (metrics up to the first event), to compare with runs.csv
+    row = status_fields(st_b, 0)
+    row.update(metrics(recs_b, 0, row["event_time"], sc.montecarlo.settle_time))
+    recs, st = jax.tree_util.tree_map(lambda a: a[0], (recs_b, st_b))
     ds = to_dataset(
         recs, st, b.controller, scenario_to_toml(run_sc),
         extra_attrs={"vehicle_provenance": provenance_note(sc.vehicle), "campaign": campaign,
@@ -428,9 +473,25 @@ def replay(
                      "uncertainty": str(b.uncertainty)},
     )  # fmt: skip
     path = write_atomic(ds, Path(out or Path(campaign) / "replay") / f"{b.controller.name}.nc")
-    s = summary(ds)
-    typer.echo(f"run {run} (seed {drawn['seed']}), {name}: status {s['status']}; "
-               f"IAE V = {s['iae_V']:.6g}, h = {s['iae_h']:.6g}; written {path}")  # fmt: skip
+    typer.echo(f"run {run} (seed {drawn['seed']}), {name}: status {row['status']}; up to the "
+               f"first event (as runs.csv): IAE V = {row['iae_V']!r}, h = {row['iae_h']!r}; "
+               f"written {path}")  # fmt: skip
+
+
+@app.command()
+def docs(
+    out: Annotated[str, typer.Option(help="documentation directory")] = "docs",
+) -> None:
+    """Regenerate the pages made from the code: scenario-reference.md (from the scenario
+    schema) and cli.md (from these commands)."""
+    from pathlib import Path
+
+    from hfvlab.cli_reference import render as render_cli
+    from hfvlab.scenarios.reference import render as render_scenario
+
+    for name, text in (("scenario-reference.md", render_scenario()), ("cli.md", render_cli())):
+        path = write_text_atomic(Path(out) / name, text)
+        typer.echo(f"written {path}")
 
 
 def main() -> None:  # pragma: no cover - console entry for python -m

@@ -93,20 +93,29 @@ def run_study(sc: Scenario, source: str, progress=None) -> list[StudyRun]:
             names = ", ".join(f"{m[1]}/{m[0]}" for m in members)
             progress(f"{ctrl}: {len(members)} runs of {sc.duration:g} s ({names})")
         builts = [build(m[2], ctrl, source) for m in members]
-        recs, st = simulate_many(builts[0].controller, builts[0].config,
-                                 [b.setup for b in builts])  # fmt: skip
-        for i, ((case, label, msc), b) in enumerate(zip(members, builts, strict=True)):
-            row = {"controller": label, **status_fields(st, i)}
-            row.update(metrics(recs, i, row["event_time"], msc.montecarlo.settle_time))
-            ds = to_dataset(recs, st, b.controller, scenario_to_toml(msc), index=i,
-                            extra_attrs={"vehicle_provenance": provenance_note(msc.vehicle),
-                                         "case": case, "label": label,
-                                         "uncertainty": str(b.uncertainty)})  # fmt: skip
-            if label == "pfcc":  # the exogenous disturbances of this case, for Fig. 3
-                ex = exogenous_disturbances(b)
-                for j, n in enumerate(("V", "h", "gamma", "alpha", "Q")):
-                    ds[f"exo_dist_{n}"] = (("t",), ex[:, j])
-            out.append(StudyRun(case, label, ds, row))
+        out += fly(builts, [(case, label) for case, label, _ in members], exo_for="pfcc")
+    return out
+
+
+def fly(builts, labels: list[tuple[str, str]], exo_for: str | None = None) -> list[StudyRun]:
+    """Run built scenarios of one controller as one batch; ``labels``: (case, label) of each.
+    The runs labelled ``exo_for`` also carry the exogenous disturbances of their case
+    (``exo_dist_*``, for Fig. 3)."""
+    recs, st = simulate_many(builts[0].controller, builts[0].config, [b.setup for b in builts])
+    out = []
+    for i, ((case, label), b) in enumerate(zip(labels, builts, strict=True)):
+        msc = b.scenario
+        row = {"controller": label, **status_fields(st, i)}
+        row.update(metrics(recs, i, row["event_time"], msc.montecarlo.settle_time))
+        ds = to_dataset(recs, st, b.controller, scenario_to_toml(msc), index=i,
+                        extra_attrs={"vehicle_provenance": provenance_note(msc.vehicle),
+                                     "case": case, "label": label,
+                                     "uncertainty": str(b.uncertainty)})  # fmt: skip
+        if label == exo_for:
+            ex = exogenous_disturbances(b)
+            for j, n in enumerate(("V", "h", "gamma", "alpha", "Q")):
+                ds[f"exo_dist_{n}"] = (("t",), ex[:, j])
+        out.append(StudyRun(case, label, ds, row))
     return out
 
 
@@ -114,56 +123,71 @@ def _f(v, spec=".4g"):
     return "n/a" if not math.isfinite(v) else format(v, spec)
 
 
-def table_csv(runs: list[StudyRun], case: str, cols) -> str:
+def table_csv(runs: list[StudyRun], case: str, cols, labels=CONTROLLERS) -> str:
     lines = ["controller," + ",".join(cols)]
-    for c in CONTROLLERS:
+    for c in labels:
         r = next(x.row for x in runs if x.case == case and x.label == c)
         lines.append(c + "," + ",".join(repr(float(r[k])) for k in cols))
     return "\n".join(lines) + "\n"
 
 
-def table_md(runs: list[StudyRun], case: str, cols, paper: dict, units: list[str]) -> str:
+def table_md(runs: list[StudyRun], case: str, cols, paper: dict | None, units: list[str],
+             labels=CONTROLLERS) -> str:  # fmt: skip
+    """A Markdown table of ``cols`` per controller; with ``paper``, the published value of each
+    beside ours (a controller the paper does not have gets "-")."""
     head = ["controller", "status", "metrics over [s]"]
-    head += [f"{k} [{u}] (hfvlab / paper)" for k, u in zip(cols, units, strict=True)]
+    tail = " (hfvlab / paper)" if paper is not None else ""
+    head += [f"{k} [{u}]{tail}" for k, u in zip(cols, units, strict=True)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for c in CONTROLLERS:
+    for c in labels:
         r = next(x.row for x in runs if x.case == case and x.label == c)
         st = r["status"] + (f" ({r['event_state'] or 'state'} at {r['event_time']:.3f} s)"
                             if math.isfinite(r["event_time"]) else "")  # fmt: skip
-        vals = [f"{_f(r[k])} / {p:g}" for k, p in zip(cols, paper[c], strict=True)]
+        if paper is None:
+            vals = [_f(r[k]) for k in cols]
+        else:
+            pub = paper.get(c, (None,) * len(cols))
+            vals = [f"{_f(r[k])} / {'-' if p is None else format(p, 'g')}"
+                    for k, p in zip(cols, pub, strict=True)]  # fmt: skip
         lines.append(f"| {c} | {st} | 0-{r['t_end']:.2f} | " + " | ".join(vals) + " |")
     return "\n".join(lines) + "\n"
 
 
-def ordering(runs: list[StudyRun], case: str) -> list[str]:
-    """Statements on the paper's claims for one case."""
+def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
+             claim: str | None = "pfcc") -> list[str]:  # fmt: skip
+    """Statements on the ordering of the controllers ``labels`` for one case; with ``claim``,
+    whether that controller (the paper's: PFCC) has the lowest of each index."""
     rows = {x.label: x.row for x in runs if x.case == case}
-    full = {c: rows[c]["status"] == "ok" for c in CONTROLLERS}
+    full = {c: rows[c]["status"] == "ok" for c in labels}
+    every = "all three" if len(labels) == 3 else f"all {len(labels)}"
     out = []
     if not all(full.values()):
         bad = ", ".join(f"{c} ({rows[c]['status']} at {rows[c]['event_time']:.3f} s)"
-                        for c in CONTROLLERS if not full[c])  # fmt: skip
+                        for c in labels if not full[c])  # fmt: skip
+        what = "the paper's ordering" if claim else "their ordering"
         out.append(f"Not every controller flew the whole scenario: {bad}. Metrics over "
-                   "different spans are not comparable, so the paper's ordering cannot be "
-                   "assessed on this case.")  # fmt: skip
-        # what can be compared: the IAE over the span all three flew
-        span = min(rows[c]["t_end"] for c in CONTROLLERS)
-        ds = {x.label: x.ds for x in runs if x.case == case and x.label in CONTROLLERS}
+                   f"different spans are not comparable, so {what} cannot be assessed on "
+                   "this case.")  # fmt: skip
+        # what can be compared: the IAE over the span all flew
+        span = min(rows[c]["t_end"] for c in labels)
+        ds = {x.label: x.ds for x in runs if x.case == case and x.label in labels}
         for ch in ("V", "h"):
             val = {}
-            for c in CONTROLLERS:
+            for c in labels:
                 t = ds[c]["t"].values
                 k = t <= span
                 val[c] = iae(t[k], ds[c][f"z_{ch}"].values[k]) if k.sum() > 1 else math.nan
-            order = sorted(CONTROLLERS, key=lambda c: val[c])
+            order = sorted(labels, key=lambda c: val[c])
             vals = ", ".join(f"{c} {_f(val[c])}" for c in order)
-            out.append(f"Over the span all three flew (0-{span:.2f} s), IAE of {ch}: "
+            out.append(f"Over the span {every} flew (0-{span:.2f} s), IAE of {ch}: "
                        f"{' < '.join(order)} ({vals} ft s).")  # fmt: skip
     else:
         for k in T3:
-            order = sorted(CONTROLLERS, key=lambda c: rows[c][k])
-            holds = order[0] == "pfcc"
-            out.append(f"{k}: {' < '.join(order)} — PFCC lowest: {'yes' if holds else 'no'}")
+            order = sorted(labels, key=lambda c: rows[c][k])
+            line = f"{k}: {' < '.join(order)}"
+            if claim:
+                line += f" — {claim.upper()} lowest: {'yes' if order[0] == claim else 'no'}"
+            out.append(line)
     return out
 
 

@@ -8,6 +8,16 @@ from hfvlab.analysis.plots import plt, save_atomic
 
 COLORS = {"pfcc": "tab:blue", "cicc": "tab:orange", "ciuc": "tab:green",
           "pfcc-printed": "tab:gray"}  # fmt: skip
+#: colours of further controllers (a user's), in the order they come
+EXTRA_COLORS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def colors_for(names) -> dict:
+    """One colour per controller name: the study's own, then EXTRA_COLORS in turn."""
+    extra = iter(EXTRA_COLORS * (1 + len(names) // len(EXTRA_COLORS)))
+    return {n: COLORS[n] if n in COLORS else next(extra) for n in names}
+
+
 DEG = 180.0 / np.pi
 
 
@@ -65,10 +75,11 @@ def fig4(dss: dict, path, case_note: str):
     fig, axes = plt.subplots(5, 2, figsize=(12, 16))
     first = next(iter(dss.values()))
     t0 = first["t"].values
+    colors = colors_for(list(dss))
     for name, ds in dss.items():
         k = _until_event(ds)
         t = ds["t"].values[k]
-        col = COLORS.get(name, None)
+        col = colors[name]
         ev = ""
         if "envelope_time" in ds.attrs:
             ev = f" (leaves {ds.attrs['envelope_state']} at {ds.attrs['envelope_time']:.2f} s)"
@@ -137,7 +148,7 @@ def fig5(rows: dict, path, case_note: str):
     fig, axes = plt.subplots(2, 4, figsize=(14, 6))
     for ax, k in zip(axes.flat, T3 + T4, strict=True):
         v = [rows[n][k] for n in names]
-        ax.bar(names, v, color=[COLORS.get(n) for n in names])
+        ax.bar(names, v, color=[colors_for(names)[n] for n in names])
         ax.set_title(labels[k], fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         ax.tick_params(axis="x", labelsize=8)

@@ -5,8 +5,10 @@ compensators, adaptive estimates) are integrated with the plant by the engine, w
 know which controller it runs:
 
 ``default_params() -> dict``
-    The gains and options it accepts, with defaults. A scenario's ``[controller.params]``
-    table overrides them; an unknown key is refused.
+    The gains and options it accepts, with defaults. A scenario's ``[gains.NAME]`` table,
+    then its ``[controller.params]`` table, override them; an unknown key is refused. A gain
+    without a sensible default has the value :data:`REQUIRED`: a run is refused until the
+    scenario gives it.
 
 ``init(scenario_context, params) -> (ControllerParams pytree, initial controller state)``
     Called once, in plain Python, before compilation: may solve Riccati equations, look up
@@ -89,6 +91,17 @@ class ScenarioContext:
     xdot0: Any = None
 
 
+class _Required:
+    """The default of a gain the scenario must give (see :data:`REQUIRED`)."""
+
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+#: marks a gain in ``default_params()`` that has no default
+REQUIRED = _Required()
+
+
 class ControllerError(ValueError):
     """A controller that breaks the interface, or gains it cannot accept."""
 
@@ -128,4 +141,10 @@ class AbstractController(ABC):
             )
         out = dict(defaults)
         out.update(given)
+        missing = sorted(k for k, v in out.items() if v is REQUIRED)
+        if missing:
+            raise ControllerError(
+                f"controller {self.name!r} needs the gain(s) {', '.join(missing)}, which have "
+                f"no default: give them in [gains.{self.name}] or [controller.params]"
+            )
         return out

@@ -190,7 +190,7 @@ class PFCCParams:
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
     # lumped-disturbance observer on: a static field (part of the compiled structure), so
-    # that the default, observer off, costs nothing
+    # that a run with it off (the printed form) costs nothing for it
     observer: bool = field(metadata=dict(static=True))
     obs_omega: float  # observer bandwidth [rad/s] (control.lumped_observer)
     obs_mask: jnp.ndarray  # (5,) 1.0 where the laws use d_hat

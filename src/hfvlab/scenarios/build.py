@@ -97,6 +97,9 @@ def build(
     """
     ctrl = controller if isinstance(controller, AbstractController) else None
     name = controller if isinstance(controller, str) else sc.controller.name
+    # the spec the controller was named by (built-in name or path/to/file.py:Class), which
+    # selects [controller.params]; None for a controller object passed in
+    spec = None if ctrl is not None else name
     if ctrl is None:
         try:
             ctrl = get_controller(name)
@@ -148,10 +151,28 @@ def build(
         trim0=tr, actuators=act, dt=sc.dt, duration=sc.duration, u0=u0, xdot0=xdot0,
     )  # fmt: skip
     try:
-        params = ctrl.resolve_params(sc.params_for(ctrl.name))
+        params = ctrl.resolve_params(sc.params_for(ctrl.name, spec))
+    except ControllerError as e:
+        raise ScenarioError(source, f"gains.{ctrl.name}", str(e)) from None
+    try:
         cparams, c0 = ctrl.init(ctx, params)
     except ControllerError as e:
         raise ScenarioError(source, f"gains.{ctrl.name}", str(e)) from None
+    except KeyError as e:
+        raise ScenarioError(
+            source, f"gains.{ctrl.name}",
+            f"init() reads the gain {e.args[0]!r}, which default_params() does not declare",
+        ) from None  # fmt: skip
+    except Exception as e:  # a user controller may fail in any way; say which and how
+        raise ScenarioError(
+            source, "controller", f"{ctrl.name}: init() failed: {type(e).__name__}: {e}"
+        ) from None
+    c0 = np.asarray(c0, dtype=float)
+    if c0.ndim != 1:
+        raise ScenarioError(
+            source, "controller",
+            f"{ctrl.name}: init() must return a 1-D initial state, got shape {c0.shape}",
+        )  # fmt: skip
 
     n_steps = int(round(sc.duration / sc.dt))
     log_every = int(round(sc.log_interval / sc.dt))
@@ -199,10 +220,22 @@ def check_interface_and_initial(b: Built, source: str) -> None:
     for ok, msg in checks:
         if not ok:
             raise ScenarioError(source, "controller", f"{name}: {msg}")
+    diag = out.diagnostics
+    if not isinstance(diag, dict) or any(np.shape(v) != () for v in diag.values()):
+        raise ScenarioError(source, "controller", f"{name}: diagnostics must be a dict of scalars")
     for label, arr in [("commands", out.commands), ("state derivative", out.state_dot),
                        ("z", out.z), ("s", out.s)]:  # fmt: skip
         if not np.all(np.isfinite(np.asarray(arr))):
             raise ScenarioError(source, "controller", f"{name}: non-finite {label} at t = 0")
+    try:  # the engine compiles compute(): Python control flow on traced values fails there
+        jax.eval_shape(b.controller.compute, sig, s.c0, s.cparams)
+    except Exception as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        raise ScenarioError(
+            source, "controller",
+            f"{name}: compute() cannot be traced by jax.jit ({type(e).__name__}: {first}); "
+            "use jnp.where instead of if on values, and a pytree for the params",
+        ) from None  # fmt: skip
     env = b.context.env0
     sv = np.asarray(out.s)
     for i, x in enumerate(ENVELOPE_STATES):

@@ -89,7 +89,8 @@ class FaultSpec(Strict):
 
 
 class Faults(Strict):
-    """Faults per actuator: one window as a table, or several as an array of tables."""
+    """Faults per actuator: one window as a table, or several as an array of tables. Default:
+    none (every actuator healthy)."""
 
     elevator1: list[FaultSpec] = Field(default_factory=list)
     elevator2: list[FaultSpec] = Field(default_factory=list)
@@ -115,7 +116,7 @@ class Faults(Strict):
 class GaussMarkov(Strict):
     """Eq. (17): Delta_ddot = -Delta_dot - Delta + k w, w held N(0,1) over noise_period."""
 
-    enabled: bool = True
+    enabled: bool = Field(True, description="apply the processes (17)")
     gain: dict[Literal["V", "h", "gamma", "alpha", "Q"], float] = Field(
         default_factory=lambda: {"V": 0.01, "h": 0.01, "gamma": 1.0, "alpha": 1.0, "Q": 1.0},
         description="k_i of eq. (17)",
@@ -131,7 +132,7 @@ class GaussMarkov(Strict):
 class Sinusoid(Strict):
     """§5: amp_V sin(omega t) on V_dot [ft/s^2] and amp_h sin(omega t) on h_dot [ft/s]."""
 
-    enabled: bool = True
+    enabled: bool = Field(True, description="apply the sinusoids")
     t_start: float = Field(200.0, description="on for t > t_start [s]")
     amp_V: float = Field(3.0, description="[ft/s^2]")
     amp_h: float = Field(1.0, description="[ft/s]")
@@ -139,6 +140,8 @@ class Sinusoid(Strict):
 
 
 class Disturbances(Strict):
+    """The disturbances of §5, added to the state equations of the plant."""
+
     gauss_markov: GaussMarkov = Field(default_factory=GaussMarkov)
     sinusoid: Sinusoid = Field(default_factory=Sinusoid)
 
@@ -176,12 +179,14 @@ class Uncertainty(Strict):
 class Threshold(Strict):
     """k(t) = a exp(-b t) + c."""
 
-    a: float = Field(ge=0)
-    b: float = Field(ge=0)
-    c: float = Field(gt=0)
+    a: float = Field(ge=0, description="initial excess over c [unit of the state]")
+    b: float = Field(ge=0, description="decay rate [1/s]")
+    c: float = Field(gt=0, description="final value [unit of the state]")
 
 
 class Envelope(Strict):
+    """The envelope of one state: -k_L(t) < s_x < k_H(t)."""
+
     lower: Threshold
     upper: Threshold
 
@@ -273,12 +278,16 @@ class ControllerSpec(Strict):
 
 
 class Scenario(Strict):
-    vehicle: Literal["parker2007", "parker2007-rigid"] = "parker2007"
+    vehicle: Literal["parker2007", "parker2007-rigid"] = Field(
+        "parker2007",
+        description="parker2007: flexible model (1)-(3), flexible-mode and canard data "
+        "ASSUMED (docs/vehicle.md); parker2007-rigid: rigid body, confirmed data only",
+    )
     duration: float = Field(300.0, gt=0, description="[s]")
     dt: float = Field(1e-3, gt=0, description="integration step [s]")
     log_interval: float = Field(0.01, gt=0, description="logging period [s]")
     control_period: float = Field(0.0, ge=0, description="0: continuous-time; else ZOH [s]")
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, description="draws the uncertainty and the disturbance noise")
     controller: ControllerSpec = Field(default_factory=ControllerSpec)
     initial: Initial = Field(default_factory=Initial)
     reference: ReferenceSpec = Field(default_factory=ReferenceSpec)
@@ -299,10 +308,12 @@ class Scenario(Strict):
     def _controller_name(cls, v):
         return {"name": v} if isinstance(v, str) else v
 
-    def params_for(self, name: str) -> dict:
-        """Gains for controller ``name``: [gains.NAME], then [controller.params] if selected."""
+    def params_for(self, name: str, spec: str | None = None) -> dict:
+        """Gains for controller ``name``: [gains.NAME], then [controller.params] if it is the
+        scenario's controller (``controller.name`` is ``name``, or the spec ``spec`` it was
+        loaded from, such as ``path/to/file.py:ClassName``)."""
         out = dict(self.gains.get(name, {}))
-        if name == self.controller.name:
+        if self.controller.name in (name, spec):
             out.update(self.controller.params)
         return out
 
