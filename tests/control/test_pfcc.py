@@ -132,3 +132,20 @@ def test_ablation_table(tmp_path):
     assert rows[0]["status"] == "ok"
     assert rows[-1]["status"] == "left_envelope" and rows[-1]["event"].startswith("gamma at")
     assert (tmp_path / "ablation.md").read_text().count("\n") == len(rows) + 2
+
+
+def test_observer_bandwidth_one_or_per_channel():
+    """observer_omega: one value for every channel, or five (V, h, gamma, alpha, Q); any other
+    length, a non-positive value, or an observer order other than 2 and 3 is refused."""
+    sc = load_scenario(PAPER, ["duration=0.1"])
+    one = build(sc).setup.cparams.obs_omega
+    five = build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.observer_omega=[5,5,5,5,5]"]))
+    np.testing.assert_array_equal(one, five.setup.cparams.obs_omega)
+    mixed = build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.observer_omega=[1,2,3,4,5]"]))
+    np.testing.assert_array_equal(mixed.setup.cparams.obs_omega, [1, 2, 3, 4, 5])
+    from hfvlab.scenarios.load import ScenarioError
+
+    for bad in ("gains.pfcc.observer_omega=[5,5]", "gains.pfcc.observer_omega=-1",
+                "gains.pfcc.observer_order=4"):  # fmt: skip
+        with pytest.raises(ScenarioError, match="gains.pfcc: observer_(omega|order) must"):
+            build(load_scenario(PAPER, ["duration=0.1", bad]))

@@ -44,10 +44,11 @@ Two forms, chosen with the parameter ``form``:
     ``virtual_limits`` (magnitude limits before the filters); measured
     (docs/pfcc-diagnosis.md), they do not help here.
 
-Controller state (26): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
+Controller state (31): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
 Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi],
 robust-term estimates [vartheta_V, vartheta_h, vartheta_gamma, vartheta_alpha, vartheta_Q]
-and the observer's [x_hat_*, d_hat_*] for V, h, gamma, alpha, Q (constant when it is off).
+and the observer's [x_hat_*, d_hat_*, ddhat_*] for V, h, gamma, alpha, Q (constant when it
+is off; ddhat_*, the rates of d, only with ``observer_order = 3``).
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ from dataclasses import dataclass, field
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from hfvlab._small import small_dot as _dot
 from hfvlab.control.asymmetric_blf import asymmetric_blf
@@ -89,8 +91,9 @@ PAPER_GAINS = dict(
     # by omega and tau2, iota2 by omega^2, i.e. the filter runs omega times faster
     filter_speed_gamma=1.0, filter_speed_alpha=1.0, filter_speed_Q=1.0,
     xi0=1.0, vartheta0=0.0,
-    # bandwidth of the lumped-disturbance observer of the working form [rad/s] (not in
-    # the paper; used only with the disturbance_observer switch)
+    # bandwidth of the lumped-disturbance observer of the working form [rad/s], one value or
+    # one per channel (V, h, gamma, alpha, Q) (not in the paper; used only with the
+    # disturbance_observer switch)
     observer_omega=5.0,
     # initial estimates d_hat(0): "zero", or "measured": what the nominal model (4)-(5) misses
     # of the measured state derivative at t = 0 (an observer that has run before t = 0)
@@ -100,6 +103,9 @@ PAPER_GAINS = dict(
     # fixed-point passes of zero_delay_feedback (1: one pass; more approach the joint
     # solution for Phi and delta_e when their coupling through f_V and f_Q is strong)
     zero_delay_passes=1,
+    # order of the observer: 2 estimates d_x, 3 also its rate (same poles, less lag for a
+    # drifting d_x such as the Gauss-Markov processes (17))
+    observer_order=2,
 )  # fmt: skip
 
 #: The changes the working form makes, each a switch that can be turned off alone.
@@ -192,10 +198,12 @@ class PFCCParams:
     # lumped-disturbance observer on: a static field (part of the compiled structure), so
     # that a run with it off (the printed form) costs nothing for it
     observer: bool = field(metadata=dict(static=True))
-    obs_omega: float  # observer bandwidth [rad/s] (control.lumped_observer)
+    obs_omega: jnp.ndarray  # (5,) observer bandwidths [rad/s] (control.lumped_observer)
     obs_mask: jnp.ndarray  # (5,) 1.0 where the laws use d_hat
     # fixed-point passes of zero_delay_feedback through the actuators (static: unrolled)
     zd_passes: int = field(default=1, metadata=dict(static=True))
+    # order of the observer: 2 (d_hat), or 3 (d_hat and its rate; less lag at the same poles)
+    obs_order: int = field(default=2, metadata=dict(static=True))
 
 
 class PFCC(AbstractController):
@@ -207,6 +215,7 @@ class PFCC(AbstractController):
         "vartheta_V", "vartheta_h", "vartheta_gamma", "vartheta_alpha", "vartheta_Q",
         "xhat_V", "xhat_h", "xhat_gamma", "xhat_alpha", "xhat_Q",
         "dhat_V", "dhat_h", "dhat_gamma", "dhat_alpha", "dhat_Q",
+        "ddhat_V", "ddhat_h", "ddhat_gamma", "ddhat_alpha", "ddhat_Q",
     )  # fmt: skip
     diagnostic_names = ("gamma_cmd", "alpha_cmd", "Q_cmd", "Z_V", "Z_h", "Z_gamma", "Z_alpha",
                         "Z_Q")  # fmt: skip
@@ -256,6 +265,14 @@ class PFCC(AbstractController):
             if prm["virtual_limits"]
             else jnp.full(3, jnp.inf)
         )
+        om = prm["observer_omega"]
+        if not (isinstance(om, int | float) or len(om) == 5) or not min(np.atleast_1d(om)) > 0:
+            raise ControllerError(
+                f"observer_omega must be positive, one value or 5 (V, h, gamma, alpha, Q) "
+                f"(got {om})"
+            )
+        if prm["observer_order"] not in (2, 3):
+            raise ControllerError(f"observer_order must be 2 or 3 (got {prm['observer_order']})")
         V0 = float(ctx.x0[0])
         cp = PFCCParams(
             nominal=p,
@@ -278,18 +295,18 @@ class PFCC(AbstractController):
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
             observer=bool(prm["disturbance_observer"]),
-            obs_omega=prm["observer_omega"],
+            obs_omega=jnp.broadcast_to(jnp.asarray(prm["observer_omega"], dtype=float), (5,)),
             obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
             zd_passes=int(prm["zero_delay_passes"]),
+            obs_order=int(prm["observer_order"]),
         )  # fmt: skip
         if len(prm["observer_channels"]) != 5:
             raise ControllerError("observer_channels must have 5 entries (V, h, gamma, alpha, Q)")
-        if not prm["observer_omega"] > 0:
-            raise ControllerError(f"observer_omega must be positive (got {prm['observer_omega']})")
+
         x0 = jnp.asarray(ctx.x0)
         c0 = jnp.array([x0[2], 0.0, x0[3], 0.0, x0[4], 0.0, 0.0, 0.0, 0.0,
                         prm["xi0"], prm["xi0"]] + [prm["vartheta0"]] * 5
-                       + list(x0[:5]) + [0.0] * 5)  # fmt: skip
+                       + list(x0[:5]) + [0.0] * 10)  # fmt: skip
         # The paper gives no initial filter state. The command filters start at the virtual
         # commands at t = 0 (evaluated outer to inner, each with the filter above it already
         # set), with zero derivative estimates: a filter started elsewhere steps at t = 0,
@@ -325,6 +342,7 @@ class PFCC(AbstractController):
         xi_d, xi_P = c[9], c[10]
         th = c[11:16]  # vartheta_hat, order V, h, gamma, alpha, Q
         xhat, dhat = c[16:21], c[21:26]  # observer states, order V, h, gamma, alpha, Q
+        ddhat = c[26:31] if cp.obs_order == 3 else None  # rates of d (third-order observer)
 
         z = jnp.stack([V - r.V, h - r.h, gamma - gd, alpha - ad, Q - Qd])
         s = jnp.stack([z[0], z[1] - chi[0], z[2] - chi[1], z[3] - chi[2], z[4]])
@@ -403,10 +421,12 @@ class PFCC(AbstractController):
         # disturbance_observer: x_hat_dot = model of (4)-(5) + d_hat + l1 (x - x_hat),
         # d_hat_dot = l2 (x - x_hat), one per channel, on the nominal regressors and the
         # actuator positions (so that the faults stay with the xi_hat adaptation of (14))
-        xhat_dot, dhat_dot = observer_derivatives(
+        obs = observer_derivatives(
             cp.observer, x[:5], xhat, dhat, cp.obs_omega,
-            (V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga, fQ_m + gq * de_m),
+            (V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga, fQ_m + gq * de_m), ddhat,
         )  # fmt: skip
+        xhat_dot, dhat_dot = obs[0], obs[1]
+        ddhat_dot = obs[2] if cp.obs_order == 3 else jnp.zeros(5)
 
         # the three command filters (8) as one vector operation; the (optional) magnitude
         # limits act about 0 for gamma and Q and about the trim for alpha
@@ -434,7 +454,7 @@ class PFCC(AbstractController):
         th_dot = cp.rho_x * Z * phi * sg(Z * phi, eps) - cp.rho_x * cp.sigma_x * th
 
         c_dot = jnp.concatenate([f_filters, chi_dot, jnp.stack([xi_d_dot, xi_P_dot]),
-                                 th_dot, xhat_dot, dhat_dot])  # fmt: skip
+                                 th_dot, xhat_dot, dhat_dot, ddhat_dot])  # fmt: skip
         # both elevators receive the same command (13); delta_e = zeta_sum * delta when healthy
         delta_each = delta_cmd / cp.zeta_sum
         cmds = jnp.stack([delta_each, delta_each, Phi_cmd])
