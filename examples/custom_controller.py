@@ -41,10 +41,9 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 import numpy as np
-from scipy.linalg import solve_continuous_are
 
 from hfvlab.control.base import AbstractController, ControlOutput, ScenarioContext, Signals
-from hfvlab.vehicle.trim import linearize
+from hfvlab.control.lqr import BRYSON_MAXIMA, rigid_lq_design
 
 
 # The controller's parameters are a pytree, so that batches of runs can stack them.
@@ -69,16 +68,9 @@ class SlidingMode(AbstractController):
 
     def default_params(self) -> dict:
         return {
-            # Bryson's weights: the largest deviation wanted of each error and input
-            "max_zV": 1.0,  # ft/s
-            "max_zh": 1.0,  # ft
-            "max_gamma_deg": 0.5,
-            "max_alpha_deg": 0.5,
-            "max_Q_deg_s": 2.0,
-            "max_int_zV": 2.0,  # ft
-            "max_int_zh": 2.0,  # ft s
-            "max_Phi": 0.2,
-            "max_delta_e_deg": 5.0,
+            # Bryson's weights of the LQ surface: the largest deviation wanted of each error
+            # and input (max_zV ft/s, max_zh ft, max_gamma_deg, ..., max_delta_e_deg)
+            **BRYSON_MAXIMA,
             # reaching law
             "lambda": 2.0,  # 1/s
             "rho_Phi": 0.02,  # 1/s
@@ -88,22 +80,9 @@ class SlidingMode(AbstractController):
         }
 
     def init(self, ctx: ScenarioContext, params: dict):
-        A9, B9 = linearize(ctx.nominal, ctx.trim0)
-        rigid = [0, 1, 2, 3, 4]
-        A = np.zeros((7, 7))
-        A[:5, :5] = A9[np.ix_(rigid, rigid)]
-        A[5, 0] = 1.0  # d/dt int(z_V) = z_V
-        A[6, 1] = 1.0
-        B = np.zeros((7, 2))
-        B[:5] = B9[rigid]
+        # the LQ design of the built-in LQR controller gives K, and A, B of the linearisation
+        K, A, B = rigid_lq_design(ctx, params)
         d = math.radians
-        x_max = [params["max_zV"], params["max_zh"], d(params["max_gamma_deg"]),
-                 d(params["max_alpha_deg"]), d(params["max_Q_deg_s"]),
-                 params["max_int_zV"], params["max_int_zh"]]  # fmt: skip
-        u_max = [params["max_Phi"], d(params["max_delta_e_deg"])]
-        Rw = np.diag(1.0 / np.square(u_max))
-        P = solve_continuous_are(A, B, np.diag(1.0 / np.square(x_max)), Rw)
-        K = np.linalg.solve(Rw, B.T @ P)
         cp = SlidingModeParams(
             K=jnp.asarray(K), KA=jnp.asarray(K @ A), KB_inv=jnp.asarray(np.linalg.inv(K @ B)),
             lam=jnp.asarray(float(params["lambda"])),

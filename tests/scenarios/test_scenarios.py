@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
+from scenario_texts import quiet_lqr
 from typer.testing import CliRunner
 
 from hfvlab.cli import app
@@ -18,17 +19,7 @@ from hfvlab.scenarios.load import (
 from hfvlab.scenarios.schema import Scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-LQR = """
-vehicle = "parker2007"
-duration = 1.0
-controller = "lqr"
-[disturbances.gauss_markov]
-enabled = false
-[disturbances.sinusoid]
-enabled = false
-[envelopes]
-enforce = []
-"""
+LQR = quiet_lqr(1.0)
 
 BAD = [
     ("durration = 3\n", "durration", "unknown key"),

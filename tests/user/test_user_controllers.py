@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from scenario_texts import quiet_lqr
 from typer.testing import CliRunner
 
 from hfvlab.cli import app
@@ -18,22 +19,11 @@ from hfvlab.scenarios.load import ScenarioError, validate
 ROOT = Path(__file__).resolve().parents[2]
 BROKEN = ROOT / "tests" / "control" / "broken_controllers.py"
 EXAMPLE = "examples/custom_controller.py:SlidingMode"
-QUIET = """
-vehicle = "parker2007"
-duration = {duration}
-controller = "lqr"
-[disturbances.gauss_markov]
-enabled = false
-[disturbances.sinusoid]
-enabled = false
-[envelopes]
-enforce = []
-"""
 
 
 def scenario(tmp_path, duration=0.2, extra=""):
     f = tmp_path / "s.toml"
-    f.write_text(QUIET.format(duration=duration) + extra)
+    f.write_text(quiet_lqr(duration) + extra)
     return f
 
 

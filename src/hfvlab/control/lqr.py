@@ -33,6 +33,44 @@ class LQRParams:
     u_trim: jnp.ndarray  # (2,)
 
 
+#: Bryson's maxima of the LQ design: the largest deviation wanted of each error and input
+BRYSON_MAXIMA = {
+    "max_zV": 1.0,  # ft/s
+    "max_zh": 1.0,  # ft
+    "max_gamma_deg": 0.5,
+    "max_alpha_deg": 0.5,
+    "max_Q_deg_s": 2.0,
+    "max_int_zV": 2.0,  # ft
+    "max_int_zh": 2.0,  # ft s
+    "max_Phi": 0.2,
+    "max_delta_e_deg": 5.0,
+}
+
+
+def rigid_lq_design(ctx: ScenarioContext, params: dict):
+    """(K, A, B) of the LQ design on the rigid linearisation at the initial trim: error
+    [z_V, z_h, gamma, alpha - alpha*, Q, int z_V, int z_h] (7,), inputs [Phi, delta_e] about
+    the trim, K = R^-1 B^T P with Bryson's weights 1/max^2 (``params`` holds the maxima of
+    :data:`BRYSON_MAXIMA`). Reused by controllers built on the same design."""
+    A9, B9 = linearize(ctx.nominal, ctx.trim0)
+    rigid = [0, 1, 2, 3, 4]
+    A = np.zeros((7, 7))
+    A[:5, :5] = A9[np.ix_(rigid, rigid)]
+    A[5, 0] = 1.0  # d/dt int(z_V) = z_V
+    A[6, 1] = 1.0
+    B = np.zeros((7, 2))
+    B[:5] = B9[rigid]
+    d = math.radians
+    x_max = [params["max_zV"], params["max_zh"], d(params["max_gamma_deg"]),
+             d(params["max_alpha_deg"]), d(params["max_Q_deg_s"]),
+             params["max_int_zV"], params["max_int_zh"]]  # fmt: skip
+    u_max = [params["max_Phi"], d(params["max_delta_e_deg"])]
+    Qw = np.diag(1.0 / np.square(x_max))
+    Rw = np.diag(1.0 / np.square(u_max))
+    P = solve_continuous_are(A, B, Qw, Rw)
+    return np.linalg.solve(Rw, B.T @ P), A, B
+
+
 class LQR(AbstractController):
     name = "lqr"
     uses_barrier = False
@@ -40,36 +78,10 @@ class LQR(AbstractController):
     state_names = ("int_zV", "int_zh")
 
     def default_params(self) -> dict:
-        return {
-            "max_zV": 1.0,  # ft/s
-            "max_zh": 1.0,  # ft
-            "max_gamma_deg": 0.5,
-            "max_alpha_deg": 0.5,
-            "max_Q_deg_s": 2.0,
-            "max_int_zV": 2.0,  # ft
-            "max_int_zh": 2.0,  # ft s
-            "max_Phi": 0.2,
-            "max_delta_e_deg": 5.0,
-        }
+        return dict(BRYSON_MAXIMA)
 
     def init(self, ctx: ScenarioContext, params: dict):
-        A9, B9 = linearize(ctx.nominal, ctx.trim0)
-        rigid = [0, 1, 2, 3, 4]
-        A = np.zeros((7, 7))
-        A[:5, :5] = A9[np.ix_(rigid, rigid)]
-        A[5, 0] = 1.0  # d/dt int(z_V) = z_V
-        A[6, 1] = 1.0
-        B = np.zeros((7, 2))
-        B[:5] = B9[rigid]
-        d = math.radians
-        x_max = [params["max_zV"], params["max_zh"], d(params["max_gamma_deg"]),
-                 d(params["max_alpha_deg"]), d(params["max_Q_deg_s"]),
-                 params["max_int_zV"], params["max_int_zh"]]  # fmt: skip
-        u_max = [params["max_Phi"], d(params["max_delta_e_deg"])]
-        Qw = np.diag(1.0 / np.square(x_max))
-        Rw = np.diag(1.0 / np.square(u_max))
-        P = solve_continuous_are(A, B, Qw, Rw)
-        K = np.linalg.solve(Rw, B.T @ P)
+        K, _, _ = rigid_lq_design(ctx, params)
         cp = LQRParams(jnp.asarray(K), jnp.asarray(ctx.trim0.state), jnp.asarray(ctx.trim0.inputs))
         return cp, jnp.zeros(2)
 
