@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hfvlab._io import write_text_atomic
+from hfvlab.analysis.metrics import before_event
 from hfvlab.analysis.plots import plt, save_atomic
 from hfvlab.analysis.study import QUIET, fly, variant
 from hfvlab.scenarios.build import build
@@ -59,8 +60,8 @@ def main(argv=None) -> Path:
         for T, r in zip(onsets, fly(builts, [("faults", f"{ctrl}@{T:g}") for T in onsets]),
                         strict=True):  # fmt: skip
             t = r.ds["t"].values
-            after = (t >= T) & (t <= (r.row["event_time"] if math.isfinite(r.row["event_time"])
-                                      else np.inf))  # fmt: skip
+            # from the fault to the first event, as the metrics are taken
+            after = (t >= T) & before_event(t, r.row["event_time"])
             d1 = np.degrees(np.abs(r.ds["delta1"].values[after]))
             rows.append(
                 {

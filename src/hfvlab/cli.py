@@ -175,8 +175,9 @@ def run(
     if "diverged_time" in ds.attrs:
         extra += f" (diverged at t = {ds.attrs['diverged_time']:.3f} s)"
     typer.echo(f"status: {s['status']}{extra}")
-    typer.echo(f"IAE  V = {s['iae_V']:.6g} ft s, h = {s['iae_h']:.6g} ft s")
-    typer.echo(f"RMSE V = {s['rmse_V']:.6g} ft/s, h = {s['rmse_h']:.6g} ft")
+    span = "" if s["status"] == "ok" else f" (up to the first event, 0-{s['t_end']:.3f} s)"
+    typer.echo(f"IAE  V = {s['iae_V']:.6g} ft s, h = {s['iae_h']:.6g} ft s{span}")
+    typer.echo(f"RMSE V = {s['rmse_V']:.6g} ft/s, h = {s['rmse_h']:.6g} ft{span}")
     typer.echo(f"wall time: {wall:.2f} s (compile included); written {path}")
     if plot:
         from hfvlab.analysis.plots import plot_run

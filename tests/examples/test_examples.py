@@ -64,7 +64,7 @@ def test_fault_injection(tmp_path):
         # the stuck surface sits at its angle (the elevator position is logged)
         np.testing.assert_allclose(np.degrees(ds["delta2"].values[after]), 7.0, atol=1e-9)
         end = float(r["event_time"]) if r["event_time"] != "nan" else np.inf
-        k = after & (t <= end)
+        k = after & (t < end)  # up to the first event, as every metric
         assert float(r["max_abs_delta1_after_deg"]) == pytest.approx(
             np.degrees(np.abs(ds["delta1"].values[k])).max(), rel=1e-12
         )
@@ -93,6 +93,7 @@ def test_custom_controller_example(tmp_path):
     for r in rows:  # each row is the IAE of its own run file (up to its first event)
         ds = xr.open_dataset(tmp_path / "runs" / f"{r['controller']}.nc")
         t, z = ds["t"].values, ds["z_h"].values
-        k = t <= min(ds.attrs.get("envelope_time", np.inf), ds.attrs.get("diverged_time", np.inf))
+        k = t < min(ds.attrs.get("envelope_time", np.inf), ds.attrs.get("diverged_time", np.inf))
+        k[0] = True
         assert float(r["iae_h"]) == pytest.approx(trapezoid_abs(t[k], z[k]), rel=1e-12)
     assert "smc (`" in (tmp_path / "report.md").read_text()

@@ -9,6 +9,8 @@ Delta u contributes |Delta u| / T to MACA of u_dot, as the integral of |u_dot| s
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -50,3 +52,13 @@ def settling_time(t, z, band) -> float:
         return float(t[0])
     last = np.nonzero(outside)[0][-1]
     return float(t[last + 1]) if last + 1 < len(t) else float("inf")
+
+
+def before_event(t: np.ndarray, t_event: float) -> np.ndarray:
+    """The samples a run's metrics are taken over: those before its first event at
+    ``t_event`` (all of them when it had none, ``t_event`` nan or inf), and always the first,
+    so that the record is never empty."""
+    t = np.asarray(t)
+    keep = t < t_event if math.isfinite(t_event) else np.ones(t.shape, dtype=bool)
+    keep[0] = True
+    return keep

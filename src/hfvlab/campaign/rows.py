@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from hfvlab.analysis.metrics import envelope_margin, iae, maca, maca_rate, rmse
+from hfvlab.analysis.metrics import before_event, envelope_margin, iae, maca, maca_rate, rmse
 from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.sim.solution import status_of
 from hfvlab.vehicle.parameters import COEFFICIENT_NAMES
@@ -45,8 +45,7 @@ def status_fields(st: dict, i: int) -> dict:
 def metrics(recs: dict, i: int, t_event: float, settle_time: float) -> dict:
     """The metric columns of member i, up to ``t_event`` (nan: the whole run)."""
     t = np.asarray(recs["t"][i])
-    keep = t < t_event if math.isfinite(t_event) else np.ones(t.shape, dtype=bool)
-    keep[0] = True
+    keep = before_event(t, t_event)
     t = t[keep]
     z = np.asarray(recs["z"][i])[keep]
     s = np.asarray(recs["s"][i])[keep]
