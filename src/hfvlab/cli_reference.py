@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import typer.main
 
+from hfvlab.scenarios.reference import md_cell
+
 HEADER = """# Command-line reference
 
 Generated from the commands (`src/hfvlab/cli.py`) by `hfvlab docs`; do not edit by hand (a
@@ -17,10 +19,6 @@ test fails when this page and the commands differ). `hfvlab COMMAND --help` prin
 Every command that fails on bad input prints one line `hfvlab: error: ...` naming the file,
 the field and the problem, and exits with code 2 without leaving files behind.
 """
-
-
-def _cell(text) -> str:
-    return " ".join(str(text).split()).replace("|", "\\|")
 
 
 def _default(p) -> str:
@@ -61,7 +59,7 @@ def render() -> str:
         if params:
             out += ["| argument or option | default | description |", "|---|---|---|"]
             for p in params:
-                out.append(f"| {_name(p)} | {_cell(_default(p))} | "
-                           f"{_cell(getattr(p, 'help', None) or '')} |")  # fmt: skip
+                out.append(f"| {_name(p)} | {md_cell(_default(p))} | "
+                           f"{md_cell(getattr(p, 'help', None) or '')} |")  # fmt: skip
             out.append("")
     return "\n".join(out).rstrip() + "\n"

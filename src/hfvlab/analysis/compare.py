@@ -15,11 +15,19 @@ overlaid), ``fig5_indices.png``, ``scenario.toml`` (the scenario as run) and ``r
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from hfvlab._io import write_text_atomic
-from hfvlab.analysis.study import T3, T4, StudyRun, _f, fly, ordering, table_csv, table_md
+from hfvlab.analysis.study import (
+    T3,
+    T4,
+    StudyRun,
+    fly,
+    ordering,
+    status_line,
+    table_csv,
+    table_md,
+)
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import ScenarioError, scenario_to_toml
 from hfvlab.scenarios.schema import Scenario
@@ -100,16 +108,7 @@ def write_compare(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
         "## Status",
         "",
     ]
-    for r in runs:
-        w = r.row
-        ev = (f": {w['event_state'] or 'state'} at t = {w['event_time']:.3f} s"
-              if math.isfinite(w["event_time"]) else "")  # fmt: skip
-        margins = ", ".join(
-            f"{x} {_f(w['margin_' + x])}" for x in ("V", "h", "gamma", "alpha", "Q")
-        )
-        spec = r.ds.attrs["controller_spec"]
-        L.append(f"* {r.label} (`{spec}`): **{w['status']}**{ev}; smallest envelope margins "
-                 f"{margins}")  # fmt: skip
+    L += [status_line(f"{r.label} (`{r.ds.attrs['controller_spec']}`)", r.row) for r in runs]
     L += ["", "## Table 3 indices (IAE, RMSE)", "", t3, "## Table 4 indices (MACA)", "", t4,
           "## Ordering", ""]  # fmt: skip
     L += [f"* {s}" for s in ordering(runs, CASE, labels, claim=None)]

@@ -123,6 +123,14 @@ def _f(v, spec=".4g"):
     return "n/a" if not math.isfinite(v) else format(v, spec)
 
 
+def status_line(name: str, row: dict) -> str:
+    """A report's bullet for one run: status, first event, smallest envelope margins."""
+    ev = (f": {row['event_state'] or 'state'} at t = {row['event_time']:.3f} s"
+          if math.isfinite(row["event_time"]) else "")  # fmt: skip
+    margins = ", ".join(f"{x} {_f(row['margin_' + x])}" for x in ("V", "h", "gamma", "alpha", "Q"))
+    return f"* {name}: **{row['status']}**{ev}; smallest envelope margins {margins}"
+
+
 def table_csv(runs: list[StudyRun], case: str, cols, labels=CONTROLLERS) -> str:
     lines = ["controller," + ",".join(cols)]
     for c in labels:
@@ -249,12 +257,7 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
     for case in ("paper", "quiet"):
         rows = {r.label: r.row for r in runs if r.case == case}
         L += [f"## {notes[case][0].upper() + notes[case][1:]}", ""]
-        for lab, r in rows.items():
-            ev = (f": {r['event_state'] or 'state'} at t = {r['event_time']:.3f} s"
-                  if math.isfinite(r["event_time"]) else "")  # fmt: skip
-            L.append(f"* {lab}: **{r['status']}**{ev}; smallest envelope margins "
-                     + ", ".join(f"{x} {_f(r['margin_' + x])}"
-                                 for x in ("V", "h", "gamma", "alpha", "Q")))  # fmt: skip
+        L += [status_line(lab, r) for lab, r in rows.items()]
         L += [
             "",
             "Table 3 (IAE, RMSE; hfvlab / paper):",

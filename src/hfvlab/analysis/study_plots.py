@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hfvlab.analysis.plots import plt, save_atomic
+from hfvlab.sim.solution import first_event_time
 
 COLORS = {"pfcc": "tab:blue", "cicc": "tab:orange", "ciuc": "tab:green",
           "pfcc-printed": "tab:gray"}  # fmt: skip
@@ -24,8 +25,7 @@ DEG = 180.0 / np.pi
 def _until_event(ds):
     """Samples up to the run's first event (after it the state is frozen or meaningless)."""
     t = ds["t"].values
-    te = min(ds.attrs.get("envelope_time", np.inf), ds.attrs.get("diverged_time", np.inf))
-    keep = t <= te
+    keep = t <= first_event_time(ds)
     keep[:2] = True
     return keep
 

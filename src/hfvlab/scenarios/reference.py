@@ -87,7 +87,7 @@ def _models_in(tp):
     return [a for a in typing.get_args(tp) if isinstance(a, type) and issubclass(a, BaseModel)]
 
 
-def _cell(text: str) -> str:
+def md_cell(text: str) -> str:
     """Text for one cell of a Markdown table (a ``|`` would end the cell)."""
     return " ".join(text.split()).replace("|", "\\|")
 
@@ -124,8 +124,8 @@ def _section(model: type[BaseModel], path: str, level: int, array: bool, out: li
             else:
                 subs.append((inner[0], is_list, [(name, dflt)]))
             continue
-        rows.append(f"| `{name}` | {_cell(_type_name(f.annotation))} | {_cell(_default(f))} | "
-                    f"{_constraints(f)} | {_cell(f.description or '')} |")  # fmt: skip
+        rows.append(f"| `{name}` | {md_cell(_type_name(f.annotation))} | {md_cell(_default(f))} | "
+                    f"{_constraints(f)} | {md_cell(f.description or '')} |")  # fmt: skip
     if rows:
         out += ["| key | type | default | constraint | description |", "|---|---|---|---|---|"]
         out += rows
