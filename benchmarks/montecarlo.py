@@ -1,8 +1,9 @@
 """Monte Carlo throughput: runs per minute for N = 1, 16, 64, 256 PFCC runs of the paper
 scenario (300 s, dt = 1 ms), the per-run cost relative to one single run, and peak memory.
 
-Campaigns run through one LocalCluster (a worker per core) kept for all N, so that the
-workers compile once; the first campaign's time includes that compile. The single run is
+Campaigns run through one LocalCluster (a worker pinned to each core, as `hfvlab montecarlo`
+starts it) kept for all N, so that the workers compile once; the first campaign's time
+includes that compile. The single run is
 ``hfvlab.sim.engine.simulate`` in this process, after its compile. Peak memory is the largest
 resident set of each worker (ru_maxrss) and of this process. Prints its figures; not a test.
 
@@ -26,7 +27,7 @@ from pathlib import Path
 import jax
 
 import hfvlab  # noqa: F401
-from hfvlab.campaign.campaign import CampaignSpec, run_campaign
+from hfvlab.campaign.campaign import CampaignSpec, local_cluster, run_campaign
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
 from hfvlab.sim.engine import simulate
@@ -65,13 +66,7 @@ def main() -> None:
     )
     print(f"single run (this process, compiled): {single:.2f} s")
 
-    import logging
-
-    from dask.distributed import Client, LocalCluster
-
-    cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1,
-                           dashboard_address=None, silence_logs=logging.ERROR)  # fmt: skip
-    client = Client(cluster)
+    client, cluster = local_cluster()  # the campaign's own: one pinned worker per CPU
     print(
         f"{'N':>5} {'batch':>5} {'wall [s]':>9} {'runs/min':>9} {'per run [s]':>11} "
         f"{'vs single':>9}"

@@ -184,3 +184,27 @@ def test_replay_writes_the_run_with_the_campaign_numbers(tmp_path):
     bad = subprocess.run(HFVLAB + ["replay", str(tmp_path / "mc"), "--run", "3"],
                          capture_output=True, text=True, timeout=300)  # fmt: skip
     assert bad.returncode == 2 and "--run" in bad.stderr
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="CPU affinity is Linux-only")
+def test_pin_to_cpu_pins_every_thread_of_the_process():
+    # in a child process (pinning pytest itself would slow the suite): every thread of the
+    # process, and a thread started afterwards, runs on the one CPU chosen
+    code = (
+        "import os, threading\n"
+        "from hfvlab.campaign.campaign import pin_to_cpu\n"
+        "t = threading.Thread(target=lambda: None); t.start(); t.join()\n"
+        "cpus = sorted(os.sched_getaffinity(0))\n"
+        "cpu = pin_to_cpu(len(cpus) + 1)\n"
+        "assert cpu == cpus[(len(cpus) + 1) % len(cpus)], cpu\n"
+        "tids = [int(x) for x in os.listdir('/proc/self/task')]\n"
+        "assert all(os.sched_getaffinity(x) == {cpu} for x in tids)\n"
+        "seen = []\n"
+        "t = threading.Thread(target=lambda: seen.append(os.sched_getaffinity(0)))\n"
+        "t.start(); t.join()\n"
+        "assert seen == [{cpu}]\n"
+        "print('pinned', cpu)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("pinned")

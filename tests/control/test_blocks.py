@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hfvlab.analysis.fixed_time import filter_settling_times
 from hfvlab.control.asymmetric_blf import asymmetric_blf, transformed_error
 from hfvlab.control.fixed_time_filter import FilterGains, settling_time_bound
-from hfvlab.control.signed_power import sg, signed_power
+from hfvlab.control.signed_power import sg, signed_power, signed_powers
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 
 Q, NU = 3 / 5, 0.05  # §5
@@ -101,6 +101,18 @@ def test_signed_power_and_sg():
     # |x| - x sg(x|eps) <= eps (used in the proof of (19))
     x = np.linspace(-5, 5, 1001)
     assert np.all(np.abs(x) - x * np.asarray(sg(x, 0.1)) <= 0.1 + 1e-15)
+
+
+def test_signed_powers_share_one_logarithm_and_equal_each_power():
+    # expected values: NumPy's |x|^p sgn(x), an independent evaluation of [x]^p
+    x = np.concatenate([-np.logspace(-8, 3, 23), [0.0], np.logspace(-8, 3, 23)])
+    ps = (1.1, 0.9, 1.2, 0.8, 5 / 3, 3 / 5)
+    got = signed_powers(jnp.asarray(x), *ps)
+    assert len(got) == len(ps)
+    for p, g in zip(ps, got, strict=True):
+        np.testing.assert_allclose(np.asarray(g), np.sign(x) * np.abs(x) ** p, rtol=1e-13, atol=0)
+    # the derivative stays finite (zero) at x = 0 for p > 1, as signed_power's
+    assert float(jax.grad(lambda v: signed_powers(v, 5 / 3)[0])(0.0)) == 0.0
 
 
 def test_lemma3_bound_and_lyapunov_equations():

@@ -149,3 +149,17 @@ def test_observer_bandwidth_one_or_per_channel():
                 "gains.pfcc.observer_order=4"):  # fmt: skip
         with pytest.raises(ScenarioError, match="gains.pfcc: observer_(omega|order) must"):
             build(load_scenario(PAPER, ["duration=0.1", bad]))
+
+
+def test_filter_start_compiles_the_laws_once_for_every_run():
+    # init evaluates the laws (13) three times to start the command filters; they must be
+    # compiled once per process, not traced op by op per run (docs/decisions.md); a second
+    # run with other coefficients and another start must reuse the compiled laws
+    from hfvlab.control.pfcc import _compiled_compute
+
+    build(load_scenario(PAPER, ["duration=1"]), check_initial=False)
+    n = _compiled_compute(PFCC)._cache_size()
+    assert n >= 1
+    sc = load_scenario(PAPER, ["duration=1", "seed=7", "initial.V=7750.0"])
+    build(sc, check_initial=False)
+    assert _compiled_compute(PFCC)._cache_size() == n

@@ -58,8 +58,12 @@ def test_plain_jit_and_vmap_agree():
     jitted, _ = simulate(b.controller, b.config, b.setup)
     batched, _ = simulate_batch(b.controller, b.config, stack_setups([b.setup, b.setup]))
     x_plain = np.asarray(plain["x"])
-    np.testing.assert_allclose(np.asarray(jitted["x"]), x_plain, rtol=1e-13, atol=0)
-    np.testing.assert_allclose(np.asarray(batched["x"])[1], x_plain, rtol=1e-13, atol=0)
+    # rounding only: 1e-13 relative to each state's own scale over the run (a state that
+    # passes near zero, such as gamma or Q, is compared with its scale, not its value)
+    scale = np.max(np.abs(x_plain), axis=0)
+    for got in (np.asarray(jitted["x"]), np.asarray(batched["x"])[1]):
+        err = np.abs(got - x_plain)
+        assert np.all(err <= 1e-13 * scale), (err / scale).max(axis=0)
 
 
 def test_rk4_fourth_order_on_smooth_problem():

@@ -105,3 +105,23 @@ def test_paper_scenario_is_feasible_with_fault_margin():
         assert abs(de) < 20.0 and d_cmd < 20.0 - 2.0, (V, h, de, d_cmd)
         phi_cmd = (tr.Phi - 0.1) / 0.8
         assert 0.05 < phi_cmd < 1.2 and 0.05 < tr.Phi < 1.2
+
+
+def test_trim_compiles_once_for_every_perturbed_vehicle():
+    # a campaign trims one perturbed vehicle per run: the residual and its Jacobian must be
+    # compiled once per process, not once per vehicle (0.23 s a run, docs/decisions.md)
+    import importlib
+
+    from hfvlab.disturbances.uncertainty import apply_uncertainty
+
+    trim_module = importlib.import_module("hfvlab.vehicle.trim")
+
+    p = get_vehicle("parker2007")
+    trim(p, 7702.0808, 85000.0)
+    n_res = trim_module._TRIM_RESIDUAL._cache_size()
+    n_jac = trim_module._TRIM_JACOBIAN._cache_size()
+    for k, s in enumerate((0.1, -0.2, 0.25)):
+        tr = trim(apply_uncertainty(p, {"CL_a": s}), 7702.0808 + k, 85000.0)
+        assert tr.residual < 1e-8
+    assert trim_module._TRIM_RESIDUAL._cache_size() == n_res
+    assert trim_module._TRIM_JACOBIAN._cache_size() == n_jac

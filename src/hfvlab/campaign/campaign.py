@@ -94,15 +94,45 @@ def prepare(out: Path, sc: Scenario, spec: CampaignSpec, resume: bool) -> tuple[
     return toml, []
 
 
-def _client(scheduler: str | None):
+def pin_to_cpu(k: int) -> int | None:
+    """Pin every thread of this process to the k-th CPU it may run on (Linux; elsewhere
+    nothing). Threads started later (XLA's) inherit the affinity. Returns the CPU."""
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu = cpus[k % len(cpus)]
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), {cpu})
+        except OSError:  # a thread that has ended since the listing
+            pass
+    return cpu
+
+
+def local_cluster():
+    """A LocalCluster of one single-threaded worker process per CPU, each worker pinned to
+    its own CPU, and its client. Unpinned, two workers on this 2-core machine each ran their
+    vmap batches 1.4 times slower than pinned (1.73 against 1.20 s per 300-s PFCC run,
+    B = 64; docs/decisions.md)."""
     from dask.distributed import Client, LocalCluster
 
+    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cluster = LocalCluster(
+        n_workers=n or 1, threads_per_worker=1, processes=True,
+        dashboard_address=None, silence_logs=logging.ERROR,
+    )  # fmt: skip
+    client = Client(cluster)
+    for k, addr in enumerate(sorted(client.scheduler_info()["workers"])):
+        client.run(pin_to_cpu, k, workers=[addr])
+    return client, cluster
+
+
+def _client(scheduler: str | None):
+    from dask.distributed import Client
+
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.ERROR,
-        )  # fmt: skip
-        return Client(cluster), cluster
+        return local_cluster()
+    # a user's cluster: its workers are placed by whoever started them
     return Client(scheduler, timeout="30s"), None
 
 

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
-from hfvlab.control.signed_power import signed_power
+from hfvlab.control.signed_power import signed_powers
 
 
 @jax.tree_util.register_dataclass
@@ -43,8 +43,9 @@ def fixed_time_filter(state, x_r, g: FilterGains, limit=None):
     if limit is not None:
         x_r = jnp.clip(x_r, -limit, limit)
     e = state[0] - x_r
-    x1_dot = state[1] - g.tau1 * signed_power(e, g.p1) - g.iota1 * signed_power(e, g.q1)
-    x2_dot = -g.tau2 * signed_power(e, 2 * g.p1 - 1) - g.iota2 * signed_power(e, 2 * g.q1 - 1)
+    ep1, eq1, ep2, eq2 = signed_powers(e, g.p1, g.q1, 2 * g.p1 - 1, 2 * g.q1 - 1)
+    x1_dot = state[1] - g.tau1 * ep1 - g.iota1 * eq1
+    x2_dot = -g.tau2 * ep2 - g.iota2 * eq2
     return jnp.stack([x1_dot, x2_dot])
 
 

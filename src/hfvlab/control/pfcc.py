@@ -53,6 +53,7 @@ is off; ddhat_*, the rates of d, only with ``observer_order = 3``).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -66,7 +67,7 @@ from hfvlab.control.base import AbstractController, ControllerError, ControlOutp
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
 from hfvlab.control.lumped_observer import drift_at_commands, model_at, observer_derivatives
-from hfvlab.control.signed_power import sg, signed_power
+from hfvlab.control.signed_power import sg, signed_powers
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 from hfvlab.vehicle.decomposition import (
     alpha_regressors,
@@ -103,6 +104,8 @@ PAPER_GAINS = dict(
     # fixed-point passes of zero_delay_feedback (1: one pass; more approach the joint
     # solution for Phi and delta_e when their coupling through f_V and f_Q is strong)
     zero_delay_passes=1,
+    # weighted_cross_terms: w_h = cross_weight / V0^2 (1: the working form)
+    cross_weight=1.0,
     # order of the observer: 2 estimates d_x, 3 also its rate (same poles, less lag for a
     # drifting d_x such as the Gauss-Markov processes (17))
     observer_order=2,
@@ -286,7 +289,7 @@ class PFCC(AbstractController):
             c2=jnp.full(3, prm["c2"]), ell=jnp.full(3, prm["ell"]),
             rho_x=rho, sigma_x=prm["sigma_x"], rho_u=rho_u, sigma_u=prm["sigma_u"],
             filt=_stacked(filter_gains(prm)),
-            w_h=1.0 / V0**2 if prm["weighted_cross_terms"] else 1.0,
+            w_h=prm["cross_weight"] / V0**2 if prm["weighted_cross_terms"] else 1.0,
             leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
             exact=1.0 if prm["exact_inversion"] else 0.0,
             eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
@@ -323,8 +326,9 @@ class PFCC(AbstractController):
                 f"observer_init must be 'zero' or 'measured' (got {prm['observer_init']!r})"
             )
         if prm["filter_init"] == "command":
+            compute = _compiled_compute(type(self))
             for k, name in enumerate(("gamma_cmd", "alpha_cmd", "Q_cmd")):
-                d = self.compute(sig, c0, cp).diagnostics
+                d = compute(sig, c0, cp).diagnostics
                 c0 = c0.at[2 * k].set(d[name])
         elif prm["filter_init"] != "state":
             raise ControllerError(
@@ -354,7 +358,8 @@ class PFCC(AbstractController):
         # five channels at once (order V, h, gamma, alpha, Q)
         # disturbance_observer: + phi d_hat cancels the estimated lumped disturbance d_x, since
         # every law (13) divides its c by phi g
-        fb_all = (cp.k1 * signed_power(Z, cp.p) + cp.k2 * switching_term(Z, cp.q, cp.nu, cp.l)
+        Z_p, Z_q = signed_powers(Z, cp.p, cp.q)
+        fb_all = (cp.k1 * Z_p + cp.k2 * switching_term(Z, cp.q, cp.nu, cp.l, Z_q)
                   + th * phi * sg(Z * phi, eps) + vs)  # fmt: skip
         if cp.observer:
             fb_all = fb_all + cp.obs_mask * phi * dhat
@@ -469,3 +474,11 @@ class PFCC(AbstractController):
             "Z_Q": Z[4],
         }
         return ControlOutput(cmds, c_dot, z, s, diag)
+
+
+@functools.cache
+def _compiled_compute(cls):
+    """``cls().compute`` compiled once per process. ``init`` evaluates the laws three times to
+    start the command filters; evaluated op by op that cost 0.1 s a run, most of the time a
+    campaign spent building its runs (``compute`` reads nothing of the instance)."""
+    return jax.jit(cls().compute)

@@ -33,9 +33,9 @@ def switching_coefficients(q: float, n: int = 2) -> np.ndarray:
     return np.linalg.solve(M, k)
 
 
-def switching_term(Z, q, nu, l):
+def switching_term(Z, q, nu, l, Z_q=None):
     """psi(Z) of eq. (15), elementwise for an array Z; ``l`` from
-    :func:`switching_coefficients`."""
+    :func:`switching_coefficients`; ``Z_q``: [Z]^q when the caller has it already."""
     Z = jnp.asarray(Z)
     # Horner in Z^2: sum_m l_m nu^(q-2m-1) Z^(2m+1) = Z * sum_m c_m (Z^2)^m, written out so
     # that the loop over the (few) coefficients unrolls into fusible arithmetic
@@ -45,4 +45,4 @@ def switching_term(Z, q, nu, l):
     acc = jnp.zeros_like(Z)
     for m in reversed(range(n)):
         acc = acc * z2 + l[m] * nu ** (q - (2 * m + 1))
-    return jnp.where(jnp.abs(Z) >= nu, signed_power(Z, q), Z * acc)
+    return jnp.where(jnp.abs(Z) >= nu, signed_power(Z, q) if Z_q is None else Z_q, Z * acc)

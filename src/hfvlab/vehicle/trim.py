@@ -76,6 +76,20 @@ def _level_state(V, h, alpha, eta):
     return jnp.stack([V, h, 0.0, alpha, 0.0, eta[0], 0.0, eta[1], 0.0])
 
 
+def _trim_residual(z, V, h, p: VehicleParams):
+    """Residuals of level flight at (V, h) for z = [alpha, Phi, delta_e, eta_1, eta_2]."""
+    alpha, Phi, delta_e, eta = z[0], z[1], z[2], z[3:5]
+    xd = rhs(0.0, _level_state(V, h, alpha, eta), ganged_inputs(p, Phi, delta_e), p)
+    # scale so that every residual is O(1) near trim
+    return jnp.stack([xd[0], V * xd[2], xd[4] * 10.0, xd[6], xd[8]])
+
+
+# compiled once per process with the vehicle as an argument: closed over, the vehicle of
+# every run (a campaign perturbs its coefficients) compiled two new kernels, 0.23 s a run
+_TRIM_RESIDUAL = jax.jit(_trim_residual)
+_TRIM_JACOBIAN = jax.jit(jax.jacfwd(_trim_residual))
+
+
 def trim(p: VehicleParams, V: float, h: float, *, check_region: bool = True) -> TrimResult:
     """Solve level flight at speed ``V`` [ft/s] and altitude ``h`` [ft].
 
@@ -89,14 +103,9 @@ def trim(p: VehicleParams, V: float, h: float, *, check_region: bool = True) -> 
     if check_region:
         check_operating_region(V, h)
 
-    def residual(z):
-        alpha, Phi, delta_e, eta = z[0], z[1], z[2], z[3:5]
-        xd = rhs(0.0, _level_state(V, h, alpha, eta), ganged_inputs(p, Phi, delta_e), p)
-        # scale so that every residual is O(1) near trim
-        return jnp.stack([xd[0], V * xd[2], xd[4] * 10.0, xd[6], xd[8]])
-
-    fun = jax.jit(residual)
-    jac = jax.jit(jax.jacfwd(residual))
+    V, h = float(V), float(h)
+    fun = lambda z: _TRIM_RESIDUAL(z, V, h, p)
+    jac = lambda z: _TRIM_JACOBIAN(z, V, h, p)
     z0 = np.array([math.radians(2.0), 0.3, math.radians(12.0), 0.0, 0.0])
     sol = root(lambda z: np.asarray(fun(z)), z0, jac=lambda z: np.asarray(jac(z)), method="hybr",
                options={"xtol": 1e-13})  # fmt: skip
