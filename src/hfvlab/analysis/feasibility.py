@@ -1,0 +1,101 @@
+"""How tightly can any linear controller hold the altitude against Delta_gamma of (17)?
+
+A linear-covariance check of the disturbed paper scenario, independent of PFCC: the rigid
+longitudinal model linearised at a trim (flexible modes held at their trim, actuators
+instantaneous, no aerodynamic uncertainty), with the flight-path disturbance Delta_gamma of
+(17) added to gamma_dot, driven by white noise of intensity ``noise_intensity``. The noise
+convention of ``scenarios/paper.toml`` (an N(0, 1) sample held over each 1-ms step, in deg/s,
+scaled to rad) is white noise of intensity 1e-3 (pi/180)^2 rad^2/s^3.
+
+For each altitude weight an LQ state feedback is designed (Bryson weights, the altitude's
+largest error ``h_max``) and the stationary covariance of the closed loop is solved from its
+Lyapunov equation: the standard deviation of h, alpha and delta_e, and the closed-loop poles.
+``disturbance_known``: the feedback also uses Delta_gamma and its rate (full information,
+a lower bound for any estimator); otherwise it uses V, h, gamma, alpha, Q only.
+
+Run: python -m hfvlab.analysis.feasibility
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg as sl
+
+#: white-noise intensity of the scenario's convention: N(0, 1) held 1 ms, deg/s -> rad/s
+PAPER_NOISE_INTENSITY = 1e-3 * (math.pi / 180.0) ** 2
+
+
+def gauss_markov_block() -> tuple[np.ndarray, np.ndarray]:
+    """(A, G) of (17) for one channel, state [Delta, Delta_dot]: Delta_ddot = -Delta_dot -
+    Delta + w."""
+    return np.array([[0.0, 1.0], [-1.0, -1.0]]), np.array([[0.0], [1.0]])
+
+
+def stationary_covariance(A: np.ndarray, G: np.ndarray, intensity: float) -> np.ndarray:
+    """X solving A X + X A^T + G G^T intensity = 0 (A Hurwitz)."""
+    return sl.solve_continuous_lyapunov(A, -intensity * (G @ G.T))
+
+
+def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
+                         intensity: float = PAPER_NOISE_INTENSITY) -> dict:  # fmt: skip
+    """Standard deviations under the LQ feedback for one altitude weight.
+
+    ``A5``, ``B5``: the rigid linearisation (states V, h, gamma, alpha, Q; inputs Phi,
+    delta_e). Weights (Bryson): 0.5 ft/s, ``h_max`` ft, 0.5 deg, 2 deg, 5 deg/s; 0.2 of Phi,
+    5 deg of delta_e."""
+    Ag, Gg = gauss_markov_block()
+    A = np.zeros((7, 7))
+    A[:5, :5] = A5
+    A[2, 5] = 1.0  # Delta_gamma adds to gamma_dot [rad/s]
+    A[5:, 5:] = Ag
+    B = np.zeros((7, 2))
+    B[:5] = B5
+    G = np.zeros((7, 1))
+    G[5:] = Gg
+    d = math.radians
+    Qx = np.diag([1 / 0.5**2, 1 / h_max**2, 1 / d(0.5) ** 2, 1 / d(2.0) ** 2, 1 / d(5.0) ** 2])
+    R = np.diag([1 / 0.2**2, 1 / d(5.0) ** 2])
+    if disturbance_known:
+        Qa = np.zeros((7, 7))
+        Qa[:5, :5] = Qx
+        K = np.linalg.solve(R, B.T @ sl.solve_continuous_are(A, B, Qa, R))
+    else:
+        K = np.zeros((2, 7))
+        K[:, :5] = np.linalg.solve(R, B5.T @ sl.solve_continuous_are(A5, B5, Qx, R))
+    Acl = A - B @ K
+    X = stationary_covariance(Acl, G, intensity)
+    U = K @ X @ K.T
+    poles = np.linalg.eigvals(Acl)
+    return {
+        "h_max": h_max,
+        "disturbance_known": disturbance_known,
+        "std_h_ft": float(np.sqrt(X[1, 1])),
+        "std_alpha_deg": math.degrees(math.sqrt(X[3, 3])),
+        "std_delta_e_deg": math.degrees(math.sqrt(U[1, 1])),
+        "std_Phi": float(np.sqrt(U[0, 0])),
+        "fastest_pole": float(np.abs(poles).max()),
+    }
+
+
+def main() -> None:
+    from hfvlab.vehicle import get_vehicle, linearize, trim
+
+    p = get_vehicle("parker2007")
+    tr = trim(p, 7702.0808, 85000.0)
+    A9, B9 = linearize(p, tr)
+    print("rigid linearisation at the trim V = 7702.08 ft/s, h = 85 000 ft; Delta_gamma of (17),")
+    print("1-ms convention (intensity 1e-3 (pi/180)^2); vehicle flexible and canard data ASSUMED")
+    print(f"{'known':>6} {'h_max':>7} {'std h [ft]':>11} {'std alpha':>10} {'std dE':>8} "
+          f"{'fastest':>8}")  # fmt: skip
+    for known in (True, False):
+        for hm in (1.0, 0.1, 0.01, 0.001):
+            r = altitude_feasibility(A9[:5, :5], B9[:5], hm, known)
+            print(f"{str(known):>6} {hm:>7g} {r['std_h_ft']:>11.5f} "
+                  f"{r['std_alpha_deg']:>8.3f}° {r['std_delta_e_deg']:>6.3f}° "
+                  f"{r['fastest_pole']:>6.1f}/s")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
