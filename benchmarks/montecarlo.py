@@ -3,9 +3,9 @@ scenario (300 s, dt = 1 ms), the per-run cost relative to one single run, and pe
 
 Campaigns run through one LocalCluster (a worker pinned to each core, as `hfvlab montecarlo`
 starts it) kept for all N, so that the workers compile once; the first campaign's time
-includes that compile. The single run is
-``hfvlab.sim.engine.simulate`` in this process, after its compile. Peak memory is the largest
-resident set of each worker (ru_maxrss) and of this process. Prints its figures; not a test.
+includes that compile. The single run is ``hfvlab.sim.engine.simulate`` in this process,
+after its compile. Peak memory is the largest resident set of each worker (ru_maxrss) and of
+this process. Prints its figures; not a test.
 
 Every run flies the whole scenario (``montecarlo.stop_at_event = false``) unless
 ``--stop-at-event`` is given: a campaign's default ends a batch once each of its runs has had

@@ -186,13 +186,17 @@ def test_replay_writes_the_run_with_the_campaign_numbers(tmp_path):
     assert bad.returncode == 2 and "--run" in bad.stderr
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="CPU affinity is Linux-only")
 def test_pin_to_cpu_pins_every_thread_of_the_process():
     # in a child process (pinning pytest itself would slow the suite): every thread of the
-    # process, and a thread started afterwards, runs on the one CPU chosen
+    # process, and a thread started afterwards, runs on the one CPU chosen; where the OS has
+    # no CPU affinity, pin_to_cpu does nothing and says so (None)
     code = (
         "import os, threading\n"
         "from hfvlab.campaign.campaign import pin_to_cpu\n"
+        "if not hasattr(os, 'sched_setaffinity'):\n"
+        "    assert pin_to_cpu(0) is None\n"
+        "    print('pinned none')\n"
+        "    raise SystemExit(0)\n"
         "t = threading.Thread(target=lambda: None); t.start(); t.join()\n"
         "cpus = sorted(os.sched_getaffinity(0))\n"
         "cpu = pin_to_cpu(len(cpus) + 1)\n"

@@ -20,17 +20,29 @@ from __future__ import annotations
 
 import math
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import scipy.linalg as sl
+
+from hfvlab.disturbances.gauss_markov import gauss_markov_rhs
+
+N_GM_CHANNELS = 5  # V, h, gamma, alpha, Q
+GAMMA_CHANNEL = 2
 
 #: white-noise intensity of the scenario's convention: N(0, 1) held 1 ms, deg/s -> rad/s
 PAPER_NOISE_INTENSITY = 1e-3 * (math.pi / 180.0) ** 2
 
 
 def gauss_markov_block() -> tuple[np.ndarray, np.ndarray]:
-    """(A, G) of (17) for one channel, state [Delta, Delta_dot]: Delta_ddot = -Delta_dot -
-    Delta + w."""
-    return np.array([[0.0, 1.0], [-1.0, -1.0]]), np.array([[0.0], [1.0]])
+    """(A, G) of (17) for the gamma channel, state [Delta, Delta_dot], unit gain: the
+    Jacobians of the engine's own ``gauss_markov_rhs`` (linear), so that this check and the
+    simulation share one (17)."""
+    state, w, gain = jnp.zeros(2 * N_GM_CHANNELS), jnp.zeros(N_GM_CHANNELS), jnp.ones(5)
+    A = np.asarray(jax.jacfwd(gauss_markov_rhs, argnums=0)(state, w, gain))
+    G = np.asarray(jax.jacfwd(gauss_markov_rhs, argnums=1)(state, w, gain))
+    k = GAMMA_CHANNEL
+    return A[2 * k : 2 * k + 2, 2 * k : 2 * k + 2], G[2 * k : 2 * k + 2, k : k + 1]
 
 
 def stationary_covariance(A: np.ndarray, G: np.ndarray, intensity: float) -> np.ndarray:
