@@ -35,3 +35,17 @@ def test_altitude_std_scales_with_the_square_root_of_the_noise_intensity():
         b = altitude_feasibility(A9[:5, :5], B9[:5], 0.1, known, 4 * PAPER_NOISE_INTENSITY)
         assert b["std_h_ft"] == pytest.approx(2 * a["std_h_ft"], rel=1e-9)
         assert b["std_delta_e_deg"] == pytest.approx(2 * a["std_delta_e_deg"], rel=1e-9)
+
+
+def test_flexible_plant_with_decoupled_modes_gives_the_rigid_result():
+    # parker2007-rigid keeps the nine states, its modes neither forced nor feeding back: the
+    # feedback closed around the 9-state model must give the rigid loop's numbers exactly,
+    # and the modes keep their open-loop damping (zeta = 0.02, the least of the loop)
+    p = get_vehicle("parker2007-rigid")
+    A9, B9 = (np.asarray(m) for m in linearize(p, trim(p, 7702.0808, 85000.0)))
+    for known in (True, False):
+        a = altitude_feasibility(A9[:5, :5], B9[:5], 0.1, known)
+        b = altitude_feasibility(A9[:5, :5], B9[:5], 0.1, known, plant=(A9, B9))
+        for k in ("std_h_ft", "std_alpha_deg", "std_delta_e_deg", "std_Phi"):
+            assert b[k] == pytest.approx(a[k], rel=1e-9)
+        assert b["least_damping"] == pytest.approx(0.02, rel=1e-9)

@@ -51,12 +51,14 @@ def stationary_covariance(A: np.ndarray, G: np.ndarray, intensity: float) -> np.
 
 
 def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
-                         intensity: float = PAPER_NOISE_INTENSITY) -> dict:  # fmt: skip
+                         intensity: float = PAPER_NOISE_INTENSITY, plant=None) -> dict:  # fmt: skip
     """Standard deviations under the LQ feedback for one altitude weight.
 
     ``A5``, ``B5``: the rigid linearisation (states V, h, gamma, alpha, Q; inputs Phi,
     delta_e). Weights (Bryson): 0.5 ft/s, ``h_max`` ft, 0.5 deg, 2 deg, 5 deg/s; 0.2 of Phi,
-    5 deg of delta_e."""
+    5 deg of delta_e. ``plant``: (A9, B9), the whole linearisation (the flexible modes
+    included): the feedback designed on the rigid part is then closed around it, the modes
+    not fed back, so that their coupling and their damping under the loop are counted."""
     Ag, Gg = gauss_markov_block()
     A = np.zeros((7, 7))
     A[:5, :5] = A5
@@ -76,10 +78,29 @@ def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
     else:
         K = np.zeros((2, 7))
         K[:, :5] = np.linalg.solve(R, B5.T @ sl.solve_continuous_are(A5, B5, Qx, R))
+    if plant is not None:
+        # the same feedback (rigid states and Delta_gamma) on the 9-state model; states
+        # [V, h, gamma, alpha, Q, eta1, eta1_dot, eta2, eta2_dot, Delta, Delta_dot]
+        A9, B9 = (np.asarray(m) for m in plant)
+        n = A9.shape[0]
+        Af = np.zeros((n + 2, n + 2))
+        Af[:n, :n] = A9
+        Af[2, n] = 1.0
+        Af[n:, n:] = Ag
+        Bf = np.zeros((n + 2, 2))
+        Bf[:n] = B9
+        Kf = np.zeros((2, n + 2))
+        Kf[:, :5], Kf[:, n:] = K[:, :5], K[:, 5:]
+        Gf = np.zeros((n + 2, 1))
+        Gf[n:] = Gg
+        A, B, K, G = Af, Bf, Kf, Gf
     Acl = A - B @ K
+    poles = np.linalg.eigvals(Acl)
+    if poles.real.max() >= 0:
+        raise ValueError("the closed loop is not stable: no stationary covariance")
     X = stationary_covariance(Acl, G, intensity)
     U = K @ X @ K.T
-    poles = np.linalg.eigvals(Acl)
+    damping = -poles.real / np.maximum(np.abs(poles), 1e-300)
     return {
         "h_max": h_max,
         "disturbance_known": disturbance_known,
@@ -88,6 +109,7 @@ def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
         "std_delta_e_deg": math.degrees(math.sqrt(U[1, 1])),
         "std_Phi": float(np.sqrt(U[0, 0])),
         "fastest_pole": float(np.abs(poles).max()),
+        "least_damping": float(damping[np.abs(poles) > 1e-9].min()),
     }
 
 
@@ -99,14 +121,18 @@ def main() -> None:
     A9, B9 = linearize(p, tr)
     print("rigid linearisation at the trim V = 7702.08 ft/s, h = 85 000 ft; Delta_gamma of (17),")
     print("1-ms convention (intensity 1e-3 (pi/180)^2); vehicle flexible and canard data ASSUMED")
+    print("last two columns: the same feedback closed around the flexible model (modes not fed")
+    print("back): std h and the least damping of any closed-loop pole")
     print(f"{'known':>6} {'h_max':>7} {'std h [ft]':>11} {'std alpha':>10} {'std dE':>8} "
-          f"{'fastest':>8}")  # fmt: skip
+          f"{'fastest':>8} {'flex: std h':>12} {'damping':>8}")  # fmt: skip
     for known in (True, False):
         for hm in (1.0, 0.1, 0.01, 0.001):
             r = altitude_feasibility(A9[:5, :5], B9[:5], hm, known)
+            f = altitude_feasibility(A9[:5, :5], B9[:5], hm, known, plant=(A9, B9))
             print(f"{str(known):>6} {hm:>7g} {r['std_h_ft']:>11.5f} "
                   f"{r['std_alpha_deg']:>8.3f}° {r['std_delta_e_deg']:>6.3f}° "
-                  f"{r['fastest_pole']:>6.1f}/s")  # fmt: skip
+                  f"{r['fastest_pole']:>6.1f}/s {f['std_h_ft']:>12.5f} "
+                  f"{f['least_damping']:>8.3f}")  # fmt: skip
 
 
 if __name__ == "__main__":
