@@ -50,6 +50,21 @@ def stationary_covariance(A: np.ndarray, G: np.ndarray, intensity: float) -> np.
     return sl.solve_continuous_lyapunov(A, -intensity * (G @ G.T))
 
 
+def _with_flight_path_disturbance(Ap, Bp, Ag, Gg):
+    """(A, B, G) of a linearisation (first states V, h, gamma, ...) with Delta_gamma of (17)
+    appended as two more states, Delta adding to gamma_dot [rad/s]."""
+    n = Ap.shape[0]
+    A = np.zeros((n + 2, n + 2))
+    A[:n, :n] = Ap
+    A[2, n] = 1.0
+    A[n:, n:] = Ag
+    B = np.zeros((n + 2, 2))
+    B[:n] = Bp
+    G = np.zeros((n + 2, 1))
+    G[n:] = Gg
+    return A, B, G
+
+
 def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
                          intensity: float = PAPER_NOISE_INTENSITY, plant=None) -> dict:  # fmt: skip
     """Standard deviations under the LQ feedback for one altitude weight.
@@ -60,14 +75,7 @@ def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
     included): the feedback designed on the rigid part is then closed around it, the modes
     not fed back, so that their coupling and their damping under the loop are counted."""
     Ag, Gg = gauss_markov_block()
-    A = np.zeros((7, 7))
-    A[:5, :5] = A5
-    A[2, 5] = 1.0  # Delta_gamma adds to gamma_dot [rad/s]
-    A[5:, 5:] = Ag
-    B = np.zeros((7, 2))
-    B[:5] = B5
-    G = np.zeros((7, 1))
-    G[5:] = Gg
+    A, B, G = _with_flight_path_disturbance(A5, B5, Ag, Gg)
     d = math.radians
     Qx = np.diag([1 / 0.5**2, 1 / h_max**2, 1 / d(0.5) ** 2, 1 / d(2.0) ** 2, 1 / d(5.0) ** 2])
     R = np.diag([1 / 0.2**2, 1 / d(5.0) ** 2])
@@ -79,28 +87,18 @@ def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
         K = np.zeros((2, 7))
         K[:, :5] = np.linalg.solve(R, B5.T @ sl.solve_continuous_are(A5, B5, Qx, R))
     if plant is not None:
-        # the same feedback (rigid states and Delta_gamma) on the 9-state model; states
+        # the same feedback (rigid states and Delta_gamma) around the whole model, states
         # [V, h, gamma, alpha, Q, eta1, eta1_dot, eta2, eta2_dot, Delta, Delta_dot]
-        A9, B9 = (np.asarray(m) for m in plant)
-        n = A9.shape[0]
-        Af = np.zeros((n + 2, n + 2))
-        Af[:n, :n] = A9
-        Af[2, n] = 1.0
-        Af[n:, n:] = Ag
-        Bf = np.zeros((n + 2, 2))
-        Bf[:n] = B9
-        Kf = np.zeros((2, n + 2))
-        Kf[:, :5], Kf[:, n:] = K[:, :5], K[:, 5:]
-        Gf = np.zeros((n + 2, 1))
-        Gf[n:] = Gg
-        A, B, K, G = Af, Bf, Kf, Gf
+        A, B, G = _with_flight_path_disturbance(*(np.asarray(m) for m in plant), Ag, Gg)
+        n_modes = A.shape[0] - 7
+        K = np.hstack([K[:, :5], np.zeros((2, n_modes)), K[:, 5:]])
     Acl = A - B @ K
     poles = np.linalg.eigvals(Acl)
     if poles.real.max() >= 0:
         raise ValueError("the closed loop is not stable: no stationary covariance")
     X = stationary_covariance(Acl, G, intensity)
     U = K @ X @ K.T
-    damping = -poles.real / np.maximum(np.abs(poles), 1e-300)
+    moving = poles[np.abs(poles) > 1e-9]
     return {
         "h_max": h_max,
         "disturbance_known": disturbance_known,
@@ -109,7 +107,7 @@ def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
         "std_delta_e_deg": math.degrees(math.sqrt(U[1, 1])),
         "std_Phi": float(np.sqrt(U[0, 0])),
         "fastest_pole": float(np.abs(poles).max()),
-        "least_damping": float(damping[np.abs(poles) > 1e-9].min()),
+        "least_damping": float((-moving.real / np.abs(moving)).min()),
     }
 
 

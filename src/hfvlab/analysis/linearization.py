@@ -1,6 +1,6 @@
 """Any controller's closed loop, linearised at the start of a run (beyond the paper).
 
-The Jacobian of the engine's own closed-loop right-hand side (``sim.engine.closed_loop_rhs``:
+The Jacobian of the engine's own closed-loop right-hand side (as ``sim.engine.closed_loop_rhs``:
 plant, actuators, faults, Gauss-Markov states of (17), controller) at z(0) = [x(0), 0, c(0)],
 t = 0, by central finite differences. Its eigenvalues say whether the loop is locally stable
 there, and its stationary covariance under the white noise that drives (17) gives the
@@ -26,6 +26,7 @@ Run: python -m hfvlab.analysis.linearization
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import jax
 import jax.numpy as jnp
@@ -34,7 +35,7 @@ import numpy as np
 from hfvlab.analysis.feasibility import stationary_covariance
 from hfvlab.disturbances.gauss_markov import gauss_markov_rhs
 from hfvlab.reference.envelopes import ENVELOPE_STATES
-from hfvlab.sim.engine import N_GM, N_PLANT, _evaluate_controller, closed_loop_rhs, exo_at
+from hfvlab.sim.engine import N_GM, N_PLANT, _closed_loop, _evaluate_controller, exo_at
 from hfvlab.vehicle.state import STATE_NAMES
 
 
@@ -50,7 +51,7 @@ class Linearization:
     names: tuple[str, ...]
     noise_intensity: float  # of w: an N(0, 1) sample held over noise_period
 
-    @property
+    @cached_property
     def modes(self) -> np.ndarray:
         """Eigenvalues, the Gauss-Markov states of (17) left out (they are fixed, stable and
         only feed the loop), largest real part first."""
@@ -106,12 +107,12 @@ def _differences(ctrl, setup):
     if key not in _COMPILED:
 
         def differences(su, z0, steps):
-            f = closed_loop_rhs(ctrl, su, su.u_held0)
             ex = exo_at(su, 0.0)
 
             def outputs(z):
+                # one controller evaluation gives dz/dt (as closed_loop_rhs) and s, commands
                 out = _evaluate_controller(ctrl, su, 0.0, z, su.u_held0, ex)
-                return f(0.0, z), out.s, out.commands
+                return _closed_loop(su, 0.0, z, out, ex)[0], out.s, out.commands
 
             E = jnp.diag(steps)
             plus = jax.vmap(lambda e: outputs(z0 + e))(E)
@@ -163,6 +164,11 @@ def _damping(ev):
     return ev, -ev.real / np.abs(ev)
 
 
+def _near_modes(ev, omega, width=0.1):
+    """Eigenvalues within ``width`` (relative) of a flexible-mode frequency ``omega``."""
+    return np.any(np.abs(np.abs(ev)[:, None] / omega[None, :] - 1.0) < width, axis=1)
+
+
 def main() -> None:
     import math
 
@@ -188,7 +194,7 @@ def main() -> None:
         edge = {f"s_{x}": float(c) for x, c in zip(ENVELOPE_STATES, near, strict=True)}
         lin = linearize_closed_loop(b, pin)
         ev, z = _damping(lin.modes)
-        flex = (np.abs(np.abs(ev) - 21.2) < 2) | (np.abs(np.abs(ev) - 53.9) < 3)
+        flex = _near_modes(ev, np.asarray(b.setup.plant.omega))
         print(
             f"  {label}: largest real part {lin.modes.real.max():.3f} 1/s; least damping "
             f"{z[~flex].min():.2f} (rigid and controller), {z[flex].min():.3f} (flexible)"
