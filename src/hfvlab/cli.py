@@ -257,6 +257,36 @@ def bounds(
     typer.echo("the radius of (30) needs the unknown disturbance bounds of C_2 (24): not computed")
 
 
+@app.command("step-size")
+def step_size(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    controller: Annotated[
+        str | None,
+        typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
+    ] = None,
+    overrides: Overrides = None,
+    factors: Annotated[
+        str, typer.Option(help="refinement factors k (runs at dt / k), comma-separated")
+    ] = "1,2,4",
+) -> None:
+    """Run a scenario at dt / k for each k: do its events and trajectories depend on dt?"""
+    from rich.console import Console
+
+    from hfvlab.analysis.step_size import check_factors, format_study, step_size_study
+
+    try:
+        ks = check_factors(factors.split(","))
+    except ValueError:
+        fail(f"--factors: two or more increasing integers >= 1, comma-separated (got {factors!r})")
+    sc = _load(scenario, overrides)
+    _build(sc, controller, scenario)  # bad input: one line, before any run
+    console = Console(stderr=True)
+    with console.status(f"running {scenario} at {len(ks)} step sizes"):
+        res = step_size_study(sc, controller, ks, scenario)
+    for line in format_study(res):
+        typer.echo(line)
+
+
 @app.command()
 def ablation(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],

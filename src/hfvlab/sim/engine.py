@@ -13,6 +13,10 @@ step (one step of measurement delay), see :class:`hfvlab.control.base.Signals`.
 
 Logging is decimated: one record every ``log_every`` steps plus the final time.
 
+A fixed step resolves a smooth closed loop (4th-order convergence); a discontinuous law does
+not: PFCC's relay l sgn(chi) of (9) chatters between the RK4 stages at dt = 1 ms, and its
+event times then depend on dt (``hfvlab step-size`` measures it, docs/pfcc-diagnosis.md §3).
+
 Failure is a result: each step checks the envelope (first stage) and the state. A
 non-finite or physically meaningless state (V outside [100, 1e5] ft/s, |gamma| or |alpha|
 over 90 deg) freezes the run at its last good state and records ``diverged`` with its time;
