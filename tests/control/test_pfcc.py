@@ -57,9 +57,9 @@ def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
     every envelope kept, and V, h track."""
     t, z = _working_form_run(["duration=20"] + QUIET)
     late = t > 10.0
-    # measured with the working gains: |z_V| < 1e-3 ft/s after 10 s, and |z_h| falling from
-    # 0.71 ft to 0.52 ft over 10..20 s (a slow altitude loop: kappa_h2 = 0.022); the envelope
-    # of s_h at 10 s is (-1.17, 0.19) ft, the compensator chi_gamma absorbs the difference
+    # measured with the working form: |z_V| <= 2.4e-5 ft/s after 10 s, and |z_h| falling from
+    # 0.46 ft at 10 s to 0.086 ft at 20 s (a slow altitude loop: kappa_h2 = 0.022); the
+    # envelope of s_h at 10 s is (-1.17, 0.19) ft
     assert np.max(np.abs(z[late, 0])) < 0.01
     assert np.max(np.abs(z[late, 1])) < 1.0
     assert abs(z[-1, 1]) < 0.8 * abs(z[np.argmax(late), 1])
@@ -73,8 +73,8 @@ def test_working_form_flies_through_the_paper_fault():
     t, z = _working_form_run(["duration=15", "faults.elevator1.t_begin=5",
                               "faults.Phi.t_begin=5"] + QUIET)  # fmt: skip
     after = t > 7.0
-    # measured: after the fault |z_V| <= 0.10 ft/s (the V envelope is (-0.52, 0.11) ft/s
-    # at 15 s) and |z_h| falls from 0.64 ft at 7 s to 0.21 ft at 15 s
+    # measured: after the fault |z_V| <= 0.091 ft/s (the V envelope is (-0.95, 0.22) ft/s
+    # at 15 s) and |z_h| falls from 0.44 ft at 7 s to 0.075 ft at 15 s
     assert np.max(np.abs(z[after, 0])) < 0.2
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 

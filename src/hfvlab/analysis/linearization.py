@@ -15,7 +15,13 @@ example). Read results with fractional filters as amplitude-dependent.
 
 ``pin``: states held at their initial value (their rows and columns removed). PFCC's
 compensator states chi of (9) carry the relay l sgn(chi), which holds chi at 0 for small
-signals (while |g gap| < l), so the small-signal loop is the one with chi pinned.
+signals (while |g gap| < l), so the small-signal loop of the printed relay is the one with
+chi pinned; the working form's smoothed relay (slope l / eps_chi = 50 1/s) is close to it.
+
+A controller that reads the measured actuator positions (``Signals.Phi``, ``delta_e``) sees
+them held at their start value here, while the engine updates them every step; PFCC is
+therefore linearised with its zero-delay pass, which reads the positions of the commands it
+sends.
 
 A command at its limit at the linearisation point has zero slope (the loop is open through
 it); :func:`saturated_inputs` reports it, and the modes are then those of a partly open loop.
@@ -177,9 +183,13 @@ def main() -> None:
 
     pin = ("chi_gamma", "chi_alpha", "chi_Q")
     # the reference starts at the initial state, so that the loop is linearised about zero
-    # errors; linear command filters (p1 = q1 = 1) as the small-signal surrogate of (8)
+    # errors; linear command filters (p1 = q1 = 1) as the small-signal surrogate of (8); the
+    # zero-delay pass, because the engine hands the controller the positions of one step
+    # earlier, which a linearisation at one point would hold fixed (the pass gives their
+    # continuous-time limit, the positions of the commands being sent)
     common = ["reference.V0=7699.0", "reference.h0=84999.0", "disturbances.sinusoid.enabled=false",
-              "gains.pfcc.p1=1.0", "gains.pfcc.q1=1.0"]  # fmt: skip
+              "gains.pfcc.p1=1.0", "gains.pfcc.q1=1.0",
+              "gains.pfcc.zero_delay_feedback=true"]  # fmt: skip
     load = lambda extra: build(load_scenario("scenarios/paper.toml", common + extra),
                                check_initial=False)  # fmt: skip
     print("PFCC working form, scenarios/paper.toml linearised at t = 0 (chi of (9) pinned at 0,")

@@ -13,7 +13,7 @@ Two forms, chosen with the parameter ``form``:
     evidence for each, and states plainly how far the working form gets: on this model it
     keeps every envelope over the whole paper scenario with its faults but without the
     aerodynamic uncertainty and disturbances; with the disturbances of §5 it leaves an
-    envelope at 48 s, with the ±30 % uncertainty within the first second. It does NOT yet
+    envelope after 17.8 s, with the ±30 % uncertainty within the first second. It does NOT yet
     keep every envelope over the whole paper scenario.
 
     - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
@@ -29,20 +29,29 @@ Two forms, chosen with the parameter ``form``:
     - ``normalized_adaptation``: the fault-estimate gradient Z u of (14) divided by u^2; the
       printed rho Z u gives the loop Z -> xi_hat -> u -> Z a frequency |u| sqrt(rho), about
       50 rad/s in the thrust loop, where u_V carries the whole drag feedforward.
-    - ``zero_delay_feedback``: f_V needs delta_e and f_Q needs Phi, which the same laws
-      command; a fixed-point pass through the actuators (``zero_delay_passes``) replaces
-      positions measured one integration step earlier, a delay that destabilised the
-      thrust-pitch coupling.
     - ``disturbance_observer`` (not in the paper): one extended-state observer per channel
       estimates the lumped d_x of (4)-(5) (flexible-mode forces, Delta_x, the model error)
       from the measured states, and each law cancels its estimate (+ phi d_hat in its c);
-      without it the Gauss-Markov disturbances of (17) push the run out at 6.8 s.
+      without it the Gauss-Markov disturbances of (17) push the run out at 6.7 s.
+    - ``smooth_compensator``: the relay l sgn(chi) of (9) becomes l sg(chi | eps_chi). In
+      continuous time the relay holds chi at 0; a fixed step turns it into a chatter of
+      about l dt that changes sign between the RK4 stages, which the cascade amplifies into
+      elevator commands degrees apart within one step, so that the printed relay's results
+      depend on dt (disturbed scenario: 48.3, 18.5, 7.6 s at dt = 1, 0.5, 0.25 ms; smoothed:
+      6.54, 6.55 s at 1, 0.25 ms). eps_chi = 0.01 gives chi a slope l / eps_chi = 50 1/s,
+      resolved at dt = 1 ms (50 dt = 0.05).
     - gains (``WORKING_GAINS``): the loops reordered into a bandwidth hierarchy (Q fastest,
-      h slowest) and the command filters made faster than the loops they feed.
+      h slowest), the command filters made faster than the loops they feed, and their powers
+      near-linear (p1 = 1.02, q1 = 0.98: §5's 1.1, 0.9 drive a 6.4-Hz limit cycle).
 
-    Options off in both forms: ``smooth_compensator`` (sgn in (9) -> sg(.|eps_chi)) and
-    ``virtual_limits`` (magnitude limits before the filters); measured
-    (docs/pfcc-diagnosis.md), they do not help here.
+    Options off in both forms: ``virtual_limits`` (magnitude limits before the filters) and
+    ``zero_delay_feedback`` (f_V needs delta_e and f_Q needs Phi, which the same laws
+    command; ``zero_delay_passes`` fixed-point passes through the actuators replace the
+    positions measured one integration step earlier). The latter was a change of the
+    working form while the printed relay chattered between RK4 stages (the one-step-old
+    positions were then those of another stage); with the smoothed relay it changes nothing
+    measurable (quiet scenario: the same IAE to four digits; disturbed: 17.840 s against
+    17.842 s), so the working form leaves it out (docs/pfcc-diagnosis.md).
 
 Controller state (31): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
 Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi],
@@ -117,12 +126,12 @@ SWITCHES = (
     "weighted_cross_terms",
     "leak_to_nominal",
     "normalized_adaptation",
-    "zero_delay_feedback",
     "disturbance_observer",
+    "smooth_compensator",
 )
 #: Further changes available as options, off in both forms (the ablation showed that they do
 #: not help on the paper scenario: docs/pfcc-diagnosis.md).
-OPTIONAL_SWITCHES = ("smooth_compensator", "virtual_limits")
+OPTIONAL_SWITCHES = ("virtual_limits", "zero_delay_feedback")
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
@@ -135,6 +144,11 @@ WORKING_GAINS = dict(
     kappa_Q1=1.9, kappa_Q2=22.0, sigma_x=32.0, eps=0.32, nu=0.54,
     filter_speed_gamma=2.3, filter_speed_alpha=80.0, filter_speed_Q=80.0,
     c1_gamma=1.55, c1_alpha=1.18, c1_Q=1.07,
+    # near-linear powers of the filters (8), still inside p1 in (1, 1 + eps_p), q1 in
+    # (1 - eps_q, 1): with §5's p1 = 1.1, q1 = 0.9 at 80 times §5's speed the filters drive
+    # the pitch loop into a 6.4-Hz limit cycle (delta_e 15-20 deg peak to peak on the quiet
+    # scenario, converged in dt); with 1.02, 0.98 it is gone (docs/pfcc-diagnosis.md §2)
+    p1=1.02, q1=0.98,
 )  # fmt: skip
 
 #: Further options of the working form.
