@@ -254,6 +254,15 @@ def bounds(
         f"compensators: varpi_1 = {cb['varpi_1']:.4g}, varpi_2 = {cb['varpi_2']:.4g}: "
         f"T2 (29) = T1 + 1/varpi_1 + 2/varpi_2 = {cb['T2']:.4f} s"
     )
+    if prm["smooth_compensator"]:
+        # (29) rests on the relay l sgn(chi); smoothed, its finite-time term vanishes inside
+        # the boundary layer, where chi decays at the rate l / eps_chi instead
+        typer.echo(
+            f"  (29) assumes the printed relay l sgn(chi); with smooth_compensator the relay "
+            f"acts only outside the boundary layer |chi| < eps_chi = {prm['eps_chi']:g}, inside "
+            f"which chi decays exponentially (rate about l / eps_chi = "
+            f"{prm['ell'] / prm['eps_chi']:g} 1/s)"
+        )
     typer.echo("the radius of (30) needs the unknown disturbance bounds of C_2 (24): not computed")
 
 

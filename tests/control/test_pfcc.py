@@ -87,6 +87,11 @@ def test_bounds_command(tmp_path):
     # C_p = min(2^(4/3) kappa_i1, sigma) = 0.5, C_q = 0.5, mu0 = 0.5, p = 5/3, q = 3/5:
     # T0_max = 2 / (0.5 * 0.5 * 2/3) + 2 / (0.5 * 0.4) = 12 + 10 = 22 s
     assert "T0_max (26) = 22.0000 s" in r.output
+    assert "boundary layer" not in r.output  # the printed form keeps the relay
+    r = CliRunner().invoke(app, ["bounds", str(PAPER)])
+    assert r.exit_code == 0, r.output
+    # the working form smooths the relay: (29) is qualified, l / eps_chi = 0.5 / 0.01 = 50
+    assert "boundary layer |chi| < eps_chi = 0.01" in r.output and "50 1/s" in r.output
 
 
 def test_fixed_time_command_writes_figure_and_table(tmp_path):
