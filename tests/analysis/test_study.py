@@ -61,3 +61,26 @@ def test_exogenous_disturbances_are_those_the_engine_applies():
     d = np.asarray(recs["dist"])
     assert np.abs(d).max() > 0.1  # the sinusoids are on
     assert np.abs(exogenous_disturbances(b) - d).max() < 1e-12
+
+
+def test_ordering_over_a_common_span_needs_an_iae():
+    """Runs that end before two logged points have no IAE over the common span: the report
+    states no ordering there; with a longer common span it orders by the IAE, which for
+    z = a (a constant) over [0, T] is |a| T (independent computation)."""
+    from hfvlab.analysis.study import StudyRun, ordering
+
+    def run(label, t_end, a):
+        t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+        ds = xr.Dataset({"z_V": ("t", np.full_like(t, a)), "z_h": ("t", np.full_like(t, a))},
+                        coords={"t": t})  # fmt: skip
+        row = {"status": "left_envelope", "event_time": t_end, "t_end": t_end}
+        return StudyRun("paper", label, ds, row)
+
+    short = [run("pfcc", 0.25, 1.0), run("cicc", 0.0, 2.0), run("ciuc", 0.0, 3.0)]
+    lines = ordering(short, "paper")
+    assert sum("no ordering" in s for s in lines) == 2
+    assert not any(" < " in s for s in lines)
+    longer = [run("pfcc", 0.5, 3.0), run("cicc", 0.5, 1.0), run("ciuc", 1.0, 2.0)]
+    lines = ordering(longer, "paper")
+    # IAE over [0, 0.5]: 1.5, 0.5, 1.0 ft s -> cicc < ciuc < pfcc
+    assert any("IAE of V: cicc < ciuc < pfcc" in s for s in lines)

@@ -185,6 +185,11 @@ def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
                 t = ds[c]["t"].values
                 k = t <= span
                 val[c] = iae(t[k], ds[c][f"z_{ch}"].values[k]) if k.sum() > 1 else math.nan
+            if not all(math.isfinite(v) for v in val.values()):
+                # a span of less than two logged points has no IAE: no ordering to state
+                out.append(f"Over the span {every} flew (0-{span:.2f} s) the IAE of {ch} is not "
+                           "defined (fewer than two logged points): no ordering.")  # fmt: skip
+                continue
             order = sorted(labels, key=lambda c: val[c])
             vals = ", ".join(f"{c} {_f(val[c])}" for c in order)
             out.append(f"Over the span {every} flew (0-{span:.2f} s), IAE of {ch}: "
