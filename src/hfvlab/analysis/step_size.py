@@ -73,8 +73,9 @@ def step_size_study(
         ``event_time`` and, for every factor but the finest, ``diff_<signal>``: the largest
         absolute difference from the finest run over the compared window), ``t_compared``
         (the end of that window: the earliest first event of all runs, or the duration),
-        ``order`` (per signal, log2 of the ratio of successive differences of the last three
-        runs when the factors double, else None) and ``units``.
+        ``order`` (per signal, the order p of an error C dt^p that explains the ratio of the
+        last two differences, ratio = 2^p + 1, when the last three factors double; else None)
+        and ``units``.
 
     Raises:
         ValueError: factors not increasing integers >= 1, fewer than two.
@@ -92,7 +93,7 @@ def step_size_study(
     t_cmp = min(min(r[4] for r in runs), float(sc.duration))
     # the logs share their grid (same log_interval); compare strictly before any event, where
     # every run is still the closed loop and not a frozen or post-event state
-    keep = t < t_cmp if math.isfinite(t_cmp) else np.ones_like(t, dtype=bool)
+    keep = t < t_cmp
     keep[0] = True
     finest = runs[-1][5]
     rows = []
