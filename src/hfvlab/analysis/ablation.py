@@ -11,7 +11,7 @@ from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.schema import Scenario
 from hfvlab.sim.engine import simulate_many
-from hfvlab.sim.solution import status_of
+from hfvlab.sim.solution import first_event, status_of
 
 
 def variants(base: dict) -> list[tuple[str, dict]]:
@@ -37,12 +37,8 @@ def run_ablation(sc: Scenario, source: str = "scenario") -> list[dict]:
     for i, row in enumerate(rows):
         s = status_of(st, i)
         row["status"] = s["status"]
-        row["event"] = (
-            f"{s['envelope_state']} at {s['envelope_time']:.3f} s" if "envelope_state" in s
-            else (f"diverged at {s['diverged_time']:.3f} s" if "diverged_time" in s else "")
-        )  # fmt: skip
         # margins and IAE up to the first event (after it the barrier is undefined)
-        t_end = min(s.get("envelope_time", np.inf), s.get("diverged_time", np.inf))
+        row["event"], t_end = first_event(s)
         keep = t < t_end if np.isfinite(t_end) else np.ones_like(t, dtype=bool)
         keep[0] = True
         sv = np.asarray(recs["s"])[i][keep]

@@ -30,7 +30,7 @@ import numpy as np
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.schema import Scenario
 from hfvlab.sim.engine import simulate
-from hfvlab.sim.solution import status_of
+from hfvlab.sim.solution import first_event, status_of
 
 #: compared signals: name -> (function of the records, unit for the report)
 SIGNALS = {
@@ -41,14 +41,6 @@ SIGNALS = {
     "delta_e": (lambda r: np.degrees(r["delta_e"]), "deg"),
     "Phi": (lambda r: r["Phi"], "-"),
 }
-
-
-def _first_event(s: dict) -> tuple[str, float]:
-    if "envelope_state" in s:
-        return f"{s['envelope_state']} at {s['envelope_time']:.3f} s", s["envelope_time"]
-    if "diverged_time" in s:
-        return f"diverged at {s['diverged_time']:.3f} s", s["diverged_time"]
-    return "", math.inf
 
 
 def check_factors(factors) -> tuple[int, ...]:
@@ -81,28 +73,25 @@ def step_size_study(
         ValueError: factors not increasing integers >= 1, fewer than two.
     """
     ks = check_factors(factors)
-    runs = []
+    rows, logs = [], []
     for k in ks:
         s2 = sc.model_copy(update={"dt": sc.dt / k})
         b = build(s2, controller, source)
         recs, st = simulate(b.controller, b.config, b.setup)
-        recs = {key: np.asarray(recs[key]) for key in ("t", "x", "delta_e", "Phi", "s")}
-        label, t_ev = _first_event(status_of(st))
-        runs.append((k, s2.dt, status_of(st)["status"], label, t_ev, recs))
-    t = runs[0][5]["t"]
-    t_cmp = min(min(r[4] for r in runs), float(sc.duration))
+        logs.append({key: np.asarray(recs[key]) for key in ("t", "x", "delta_e", "Phi")})
+        status = status_of(st)
+        label, t_ev = first_event(status)
+        rows.append({"factor": k, "dt": s2.dt, "status": status["status"], "event": label,
+                     "event_time": t_ev})  # fmt: skip
+    t_cmp = min(min(r["event_time"] for r in rows), float(sc.duration))
     # the logs share their grid (same log_interval); compare strictly before any event, where
     # every run is still the closed loop and not a frozen or post-event state
-    keep = t < t_cmp
+    keep = logs[0]["t"] < t_cmp
     keep[0] = True
-    finest = runs[-1][5]
-    rows = []
-    for k, dt, status, label, t_ev, recs in runs:
-        row = {"factor": k, "dt": dt, "status": status, "event": label, "event_time": t_ev}
-        if recs is not finest:
-            for name, (get, _) in SIGNALS.items():
-                row[f"diff_{name}"] = float(np.max(np.abs(get(recs)[keep] - get(finest)[keep])))
-        rows.append(row)
+    finest = logs[-1]
+    for row, log in zip(rows[:-1], logs[:-1], strict=True):
+        for name, (get, _) in SIGNALS.items():
+            row[f"diff_{name}"] = float(np.max(np.abs(get(log)[keep] - get(finest)[keep])))
     order = {}
     doubling = len(ks) >= 3 and ks[-2] == 2 * ks[-3] and ks[-1] == 2 * ks[-2]
     for name in SIGNALS:

@@ -209,7 +209,6 @@ class PFCCParams:
     eps_chi: float  # <= 0: printed sgn
     limits: jnp.ndarray  # (3,) virtual command limits [rad, rad, rad/s]; inf: none
     norm: float  # 1.0: normalized fault adaptation; 0.0: printed
-    zero_delay: float  # 1.0: one fixed-point pass through the actuators; 0.0: measured
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
     # lumped-disturbance observer on: a static field (part of the compiled structure), so
@@ -217,7 +216,8 @@ class PFCCParams:
     observer: bool = field(metadata=dict(static=True))
     obs_omega: jnp.ndarray  # (5,) observer bandwidths [rad/s] (control.lumped_observer)
     obs_mask: jnp.ndarray  # (5,) 1.0 where the laws use d_hat
-    # fixed-point passes of zero_delay_feedback through the actuators (static: unrolled)
+    # fixed-point passes of zero_delay_feedback through the actuators (static: unrolled; 0
+    # when the switch is off)
     zd_passes: int = field(default=1, metadata=dict(static=True))
     # order of the observer: 2 (d_hat), or 3 (d_hat and its rate; less lag at the same poles)
     obs_order: int = field(default=2, metadata=dict(static=True))
@@ -308,13 +308,14 @@ class PFCC(AbstractController):
             exact=1.0 if prm["exact_inversion"] else 0.0,
             eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
             limits=limits, norm=1.0 if prm["normalized_adaptation"] else 0.0,
-            zero_delay=1.0 if prm["zero_delay_feedback"] else 0.0,
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
             observer=bool(prm["disturbance_observer"]),
             obs_omega=jnp.broadcast_to(jnp.asarray(prm["observer_omega"], dtype=float), (5,)),
             obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
-            zd_passes=int(prm["zero_delay_passes"]),
+            # no passes at all when zero_delay_feedback is off (the working form's default):
+            # as a static count, a pass that would be multiplied by 0 is not compiled
+            zd_passes=int(prm["zero_delay_passes"]) if prm["zero_delay_feedback"] else 0,
             obs_order=int(prm["observer_order"]),
         )  # fmt: skip
         if len(prm["observer_channels"]) != 5:
@@ -421,14 +422,13 @@ class PFCC(AbstractController):
             # zero_delay_feedback: f_V needs delta_e and f_Q needs Phi, which these very laws
             # command; one fixed-point pass with the positions the commands produce replaces
             # the positions measured one step earlier (a one-step delay destabilises the
-            # thrust-pitch coupling at dt = 1 ms, docs/pfcc-diagnosis.md)
-            use = cp.zero_delay
+            # thrust-pitch coupling at dt = 1 ms with the printed relay, docs/pfcc-diagnosis.md)
             u_V0, u_Q0 = u_V, u_Q
             at = lambda d, P: drift_at_commands(sig.actuate, nom, x, rv, rq, d, P, cp.zeta_sum)
             for _ in range(cp.zd_passes):
                 _, _, fV_new, fQ_new = at(delta_cmd, Phi_cmd)
-                u_V = u_V0 + use * phi[0] * (fV_new - fV)
-                u_Q = u_Q0 + use * phi[4] * (fQ_new - fQ)
+                u_V = u_V0 + phi[0] * (fV_new - fV)
+                u_Q = u_Q0 + phi[4] * (fQ_new - fQ)
                 Phi_cmd = law(u_V, phi[0] * gv, Z[0], xi_P)
                 delta_cmd = law(u_Q, phi[4] * gq, Z[4], xi_d)
             if cp.observer:

@@ -30,6 +30,19 @@ def status_of(st: dict, index=None) -> dict:
     return out
 
 
+def first_event(status: dict) -> tuple[str, float]:
+    """(label, time) of a run's first event from :func:`status_of`: "Q at 0.263 s",
+    "diverged at 1.234 s", or ("", inf) for a run without one. A run that leaves an envelope
+    and then diverges has the envelope first (a diverged run is frozen)."""
+    if "envelope_state" in status:
+        t = status["envelope_time"]
+        return f"{status['envelope_state']} at {t:.3f} s", t
+    if "diverged_time" in status:
+        t = status["diverged_time"]
+        return f"diverged at {t:.3f} s", t
+    return "", math.inf
+
+
 def to_dataset(recs: dict, status: dict, controller, scenario_toml: str, extra_attrs=None,
                index=None) -> xr.Dataset:  # fmt: skip
     """An xarray Dataset of a run (or of member ``index`` of a batch)."""
