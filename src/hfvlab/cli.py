@@ -297,6 +297,57 @@ def step_size(
 
 
 @app.command()
+def modes(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    at: Annotated[str, typer.Option(help="times [s], comma-separated (nearest logged state)")],
+    controller: Annotated[
+        str | None,
+        typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
+    ] = None,
+    overrides: Overrides = None,
+    screen: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="KEY=VALUE: linearise the run's states with this override added (the run "
+            "itself unchanged), to see which gains move a mode"
+        ),
+    ] = None,
+    method: Annotated[
+        str, typer.Option(help="ad: exact Jacobian (jax.jacfwd); fd: central differences")
+    ] = "ad",
+    n_modes: Annotated[int, typer.Option(help="modes shown per time")] = 4,
+) -> None:
+    """Linearise the closed loop at logged states of a run: its least-damped modes there."""
+    from rich.console import Console
+
+    from hfvlab.analysis.frozen_modes import check_times, format_modes, frozen_modes
+
+    sc = _load(scenario, overrides)
+    try:
+        ts = check_times([float(t) for t in at.split(",")], sc.duration)
+    except ValueError as e:
+        fail(f"--at: {e}" if "at:" not in str(e) else f"--{e}")
+    if method not in ("ad", "fd"):
+        fail(f"--method: 'ad' or 'fd' (got {method!r})")
+    _build(sc, controller, scenario)  # bad input: one line, before any run
+    sc_screen = None
+    if screen:
+        sc_screen = _load(scenario, list(overrides or []) + list(screen))
+        _build(sc_screen, controller, scenario)
+    with Console(stderr=True).status(f"running {scenario} to {ts[-1]:g} s"):
+        try:
+            points = frozen_modes(sc, ts, controller, scenario, method=method, screen=sc_screen)
+        except ValueError as e:
+            fail(f"--{e}")
+    typer.echo(f"{scenario}: closed loop linearised at logged states (time frozen; growth "
+               "rate, frequency, largest participation factors)")  # fmt: skip
+    if screen:
+        typer.echo(f"  linearised with {', '.join(screen)} (the run without)")
+    for line in format_modes(points, n_modes):
+        typer.echo(line)
+
+
+@app.command()
 def ablation(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
     out: Annotated[str, typer.Option(help="output directory")] = "results/ablation",

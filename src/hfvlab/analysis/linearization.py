@@ -26,6 +26,10 @@ sends.
 A command at its limit at the linearisation point has zero slope (the loop is open through
 it); :func:`saturated_inputs` reports it, and the modes are then those of a partly open loop.
 
+``linearize_at`` does the same at any time and closed-loop state (``hfvlab modes``, along a
+run: :mod:`hfvlab.analysis.frozen_modes`), optionally by ``jax.jacfwd`` and with the
+positions the controller reads closed through its own commands.
+
 Run: python -m hfvlab.analysis.linearization
 """
 
@@ -38,6 +42,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from hfvlab.actuators.chain import positions_from_factors
 from hfvlab.analysis.feasibility import stationary_covariance
 from hfvlab.disturbances.gauss_markov import gauss_markov_rhs
 from hfvlab.reference.envelopes import ENVELOPE_STATES
@@ -106,20 +111,32 @@ def saturated_inputs(built) -> list[str]:
 _COMPILED: dict = {}
 
 
-def _differences(ctrl, setup):
-    """Central differences of (dz/dt, s, commands) in every state direction, compiled once
-    per controller class and setup structure (a linearisation then costs milliseconds)."""
-    key = (type(ctrl), ctrl.name, jax.tree_util.tree_structure(setup))
+def _differences(ctrl, setup, position_passes: int = 0, method: str = "fd"):
+    """The Jacobians of (dz/dt, s, commands) in every state direction at (t, z0), with the
+    measured actuator positions ``held`` (or, after ``position_passes`` fixed-point passes,
+    the positions of the commands themselves): by central differences of steps ``steps``
+    (``method="fd"``) or by ``jax.jacfwd`` (``"ad"``), compiled once per controller class,
+    setup structure, pass count and method (a linearisation then costs milliseconds)."""
+    key = (type(ctrl), ctrl.name, jax.tree_util.tree_structure(setup), position_passes, method)
     if key not in _COMPILED:
 
-        def differences(su, z0, steps):
-            ex = exo_at(su, 0.0)
+        def differences(su, t, z0, steps, held):
+            ex = exo_at(su, t)
 
             def outputs(z):
+                # the positions the controller reads: those held, or (after the passes)
+                # those its own commands produce, the engine's limit as dt -> 0
+                pos = held
+                for _ in range(position_passes):
+                    out = _evaluate_controller(ctrl, su, t, z, pos, ex)
+                    p = positions_from_factors(su.actuators, ex.sigma, ex.nu, out.commands)
+                    pos = jnp.stack([p["Phi"], p["delta_e"]])
                 # one controller evaluation gives dz/dt (as closed_loop_rhs) and s, commands
-                out = _evaluate_controller(ctrl, su, 0.0, z, su.u_held0, ex)
-                return _closed_loop(su, 0.0, z, out, ex)[0], out.s, out.commands
+                out = _evaluate_controller(ctrl, su, t, z, pos, ex)
+                return _closed_loop(su, t, z, out, ex)[0], out.s, out.commands
 
+            if method == "ad":
+                return jax.jacfwd(outputs)(z0)
             E = jnp.diag(steps)
             plus = jax.vmap(lambda e: outputs(z0 + e))(E)
             minus = jax.vmap(lambda e: outputs(z0 - e))(E)
@@ -140,11 +157,42 @@ def linearize_closed_loop(built, pin: tuple[str, ...] = (), rel_step: float = 1e
             chi_Q; see the module docstring).
         rel_step: finite-difference step, relative to max(1, |z_i|).
     """
+    su = built.setup
+    return linearize_at(built, 0.0, _start(su), su.u_held0, pin, rel_step)
+
+
+def linearize_at(
+    built,
+    t: float,
+    z0,
+    held,
+    pin: tuple[str, ...] = (),
+    rel_step: float = 1e-7,
+    position_passes: int = 0,
+    method: str = "fd",
+) -> Linearization:
+    """The :class:`Linearization` of a built scenario's closed loop at time ``t`` [s] and
+    closed-loop state ``z0`` = [plant (9), Gauss-Markov states of (17) (10), controller].
+
+    Args:
+        held: the measured actuator positions [Phi, delta_e] the controller reads.
+        pin: state names held at their value in ``z0`` (their rows and columns removed).
+        rel_step: finite-difference step, relative to max(1, |z_i|).
+        position_passes: with n > 0, the positions the controller reads are those of its own
+            commands (n fixed-point passes from ``held``), so the loop through the actuators
+            is closed as it is in continuous time, for any controller that reads them.
+        method: "fd", central differences (the equivalent gain at an amplitude of the step:
+            see the module docstring), or "ad", ``jax.jacfwd`` (the exact Jacobian at z0,
+            which for [e]^q1 of (8) is 0 where e = 0 exactly, and large where e is tiny).
+    """
+    if method not in ("fd", "ad"):
+        raise ValueError(f"method must be 'fd' or 'ad' (got {method!r})")
     ctrl, su = built.controller, built.setup
     names = state_names(ctrl)
-    z0 = _start(su)
+    z0 = jnp.asarray(z0, dtype=float)
     steps = rel_step * jnp.maximum(1.0, jnp.abs(z0))
-    A, C_s, C_u = (np.array(m) for m in _differences(ctrl, su)(su, z0, steps))
+    diff = _differences(ctrl, su, int(position_passes), method)
+    A, C_s, C_u = (np.array(m) for m in diff(su, float(t), z0, steps, jnp.asarray(held)))
     # the noise enters (17) only (linear in w); its matrix by autodiff of the engine's (17)
     Gw = np.asarray(jax.jacfwd(gauss_markov_rhs, argnums=1)(jnp.zeros(N_GM), jnp.zeros(5),
                                                             su.gm_gain))  # fmt: skip
