@@ -96,6 +96,16 @@ def test_screen_linearises_the_run_states_with_other_gains():
     assert np.max(np.abs(np.sort_complex(moved) - np.sort_complex(base))) > 1e-3
 
 
+def test_a_command_at_its_limit_is_reported():
+    # the trim elevator of the paper's start is 11.46 deg: outside a 5-deg limit, so both
+    # elevator commands sit at it and the loop is open through them (zero slope)
+    sc = load_scenario(PAPER, AT_TRIM + ['controller="lqr"', "duration=2",
+                                         "actuators.delta_max_deg=5.0"])  # fmt: skip
+    pt = frozen_modes(sc, [0.0])[0]
+    assert pt.saturated == ("delta1", "delta2")
+    assert "at a limit: delta1, delta2" in format_modes([pt])[0]
+
+
 def test_bad_times_and_method_refused():
     with pytest.raises(ValueError, match="outside the run"):
         check_times([1.0, 400.0], 300.0)

@@ -42,7 +42,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hfvlab.analysis.linearization import Linearization, linearize_at, state_names
+from hfvlab.analysis.linearization import (
+    Linearization,
+    commands_at_limits,
+    linearize_at,
+    state_names,
+)
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.schema import Scenario
 from hfvlab.sim.engine import N_GM, simulate
@@ -151,12 +156,7 @@ def frozen_modes(
         tk, z, held = closed_loop_state(recs, k)
         lin = linearize_at(b_lin, tk, z, held, gm + tuple(pin), position_passes=POSITION_PASSES,
                            method=method)  # fmt: skip
-        cmd = np.asarray(recs["commands"][k])
-        act = b.setup.actuators
-        sat = [n for n, d in (("delta1", cmd[0]), ("delta2", cmd[1]))
-               if abs(d) >= float(act.delta_max)]  # fmt: skip
-        if not float(act.Phi_min) < cmd[2] < float(act.Phi_max):
-            sat.append("Phi")
+        sat = commands_at_limits(recs["commands"][k], b.setup.actuators)
         out.append(FrozenPoint(tk, lin, tuple(sat)))
     return out
 

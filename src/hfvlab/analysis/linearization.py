@@ -96,13 +96,15 @@ def _start(setup):
 
 def saturated_inputs(built) -> list[str]:
     """The commands at their limits at t = 0 (zero slope there: the loop is open)."""
-    su, act = built.setup, built.setup.actuators
+    su = built.setup
     out = _evaluate_controller(built.controller, su, 0.0, _start(su), su.u_held0, exo_at(su, 0.0))
-    d1, d2, Phi = (float(v) for v in np.asarray(out.commands))
-    names = []
-    for name, d in (("delta1", d1), ("delta2", d2)):
-        if abs(d) >= float(act.delta_max):
-            names.append(name)
+    return commands_at_limits(out.commands, su.actuators)
+
+
+def commands_at_limits(commands, act) -> list[str]:
+    """Names of the commands [delta1, delta2, Phi] at or beyond their limits."""
+    d1, d2, Phi = (float(v) for v in np.asarray(commands))
+    names = [n for n, d in (("delta1", d1), ("delta2", d2)) if abs(d) >= float(act.delta_max)]
     if not float(act.Phi_min) < Phi < float(act.Phi_max):
         names.append("Phi")
     return names
