@@ -326,7 +326,8 @@ def modes(
     try:
         ts = check_times([float(t) for t in at.split(",")], sc.duration)
     except ValueError as e:
-        fail(f"--at: {e}" if "at:" not in str(e) else f"--{e}")
+        ok = str(e).startswith("at:")  # check_times' message; else a number did not parse
+        fail(f"--{e}" if ok else f"--at: times in s, comma-separated (got {at!r})")
     if method not in ("ad", "fd"):
         fail(f"--method: 'ad' or 'fd' (got {method!r})")
     _build(sc, controller, scenario)  # bad input: one line, before any run

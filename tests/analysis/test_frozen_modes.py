@@ -115,5 +115,7 @@ def test_bad_times_and_method_refused():
     r = runner.invoke(app, ["modes", str(PAPER), "--at", "400"])
     assert r.exit_code == 2
     assert "--at" in r.output and "outside" in r.output and "Traceback" not in r.output
+    r = runner.invoke(app, ["modes", str(PAPER), "--at", "1,x"])
+    assert r.exit_code == 2 and "--at: times in s" in r.output
     r = runner.invoke(app, ["modes", str(PAPER), "--at", "1", "--method", "xx"])
     assert r.exit_code == 2 and "--method" in r.output
