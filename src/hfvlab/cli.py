@@ -16,6 +16,8 @@ from hfvlab._io import write_text_atomic
 
 app = typer.Typer(
     add_completion=False,
+    # plain help: Rich markup would read the units in brackets ("speed [ft/s]") as tags
+    rich_markup_mode=None,
     no_args_is_help=True,
     help="hfvlab: fault-tolerant, state-constrained control of flexible hypersonic vehicles.",
 )
