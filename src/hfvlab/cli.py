@@ -101,6 +101,10 @@ Overrides = Annotated[
     list[str] | None,
     typer.Option("--set", help="dotted override KEY=VALUE, e.g. faults.elevator1.sigma=0.5"),
 ]
+ControllerOption = Annotated[
+    str | None,
+    typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
+]
 
 
 def _load(path: str, overrides):
@@ -153,10 +157,7 @@ def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = T
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
-    controller: Annotated[
-        str | None,
-        typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
-    ] = None,
+    controller: ControllerOption = None,
     out: Annotated[str, typer.Option(help="output directory")] = "results/run",
     overrides: Overrides = None,
     plot: Annotated[bool, typer.Option("--plot", help="also write OUT/<controller>.png")] = False,
@@ -271,10 +272,7 @@ def bounds(
 @app.command("step-size")
 def step_size(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
-    controller: Annotated[
-        str | None,
-        typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
-    ] = None,
+    controller: ControllerOption = None,
     overrides: Overrides = None,
     factors: Annotated[
         str, typer.Option(help="refinement factors k (runs at dt / k), comma-separated")
@@ -302,10 +300,7 @@ def step_size(
 def modes(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
     at: Annotated[str, typer.Option(help="times [s], comma-separated (nearest logged state)")],
-    controller: Annotated[
-        str | None,
-        typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
-    ] = None,
+    controller: ControllerOption = None,
     overrides: Overrides = None,
     screen: Annotated[
         list[str] | None,
@@ -323,6 +318,7 @@ def modes(
     from rich.console import Console
 
     from hfvlab.analysis.frozen_modes import check_times, format_modes, frozen_modes
+    from hfvlab.analysis.linearization import METHODS
 
     sc = _load(scenario, overrides)
     try:
@@ -330,8 +326,8 @@ def modes(
     except ValueError as e:
         ok = str(e).startswith("at:")  # check_times' message; else a number did not parse
         fail(f"--{e}" if ok else f"--at: times in s, comma-separated (got {at!r})")
-    if method not in ("ad", "fd"):
-        fail(f"--method: 'ad' or 'fd' (got {method!r})")
+    if method not in METHODS:
+        fail(f"--method: one of {', '.join(METHODS)} (got {method!r})")
     _build(sc, controller, scenario)  # bad input: one line, before any run
     sc_screen = None
     if screen:

@@ -112,6 +112,9 @@ def commands_at_limits(commands, act) -> list[str]:
 
 _COMPILED: dict = {}
 
+#: how a Jacobian is taken: central differences, or jax.jacfwd
+METHODS = ("fd", "ad")
+
 
 def _differences(ctrl, setup, position_passes: int = 0, method: str = "fd"):
     """The Jacobians of (dz/dt, s, commands) in every state direction at (t, z0), with the
@@ -187,8 +190,8 @@ def linearize_at(
             see the module docstring), or "ad", ``jax.jacfwd`` (the exact Jacobian at z0,
             which for [e]^q1 of (8) is 0 where e = 0 exactly, and large where e is tiny).
     """
-    if method not in ("fd", "ad"):
-        raise ValueError(f"method must be 'fd' or 'ad' (got {method!r})")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)} (got {method!r})")
     ctrl, su = built.controller, built.setup
     names = state_names(ctrl)
     z0 = jnp.asarray(z0, dtype=float)
