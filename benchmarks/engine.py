@@ -109,6 +109,8 @@ def main() -> None:
         f"(engine with {a.controller} against the LQR baseline)"
     )
     print(f"status of the engine run: {int(np.asarray(st['status']))} (0 = ok)")
+    # hfvlab's small-loop flag (docs/decisions.md) or the user's own setting
+    print(f"XLA_FLAGS: {os.environ.get('XLA_FLAGS', '')}")
 
 
 if __name__ == "__main__":

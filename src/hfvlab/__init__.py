@@ -3,9 +3,18 @@
 Importing hfvlab switches JAX to float64: the states span 1e-3 rad to 1e5 ft, and the
 barrier functions of the controllers are evaluated close to their poles, where float32
 loses every digit that matters.
+
+It also asks XLA's CPU compiler to compile each simulation loop as one function
+(:mod:`hfvlab._xla_flags`): a 300-s run then costs about a tenth of its time in XLA's
+default per-kernel runtime (docs/decisions.md). Import hfvlab before the process runs any
+JAX computation, as the flags are read once, at JAX's first computation.
 """
 
-import jax
+from hfvlab._xla_flags import add_small_loop_flag
+
+add_small_loop_flag()
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
