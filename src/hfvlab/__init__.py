@@ -5,8 +5,8 @@ barrier functions of the controllers are evaluated close to their poles, where f
 loses every digit that matters.
 
 It also asks XLA's CPU compiler to compile each simulation loop as one function
-(:mod:`hfvlab._xla_flags`): a 300-s run then costs about a tenth of its time in XLA's
-default per-kernel runtime (docs/decisions.md). Import hfvlab before the process runs any
+(:mod:`hfvlab._xla_flags`), which makes a run several times faster than XLA's default
+per-kernel runtime (measured in docs/decisions.md). Import hfvlab before the process runs any
 JAX computation, as the flags are read once, at JAX's first computation.
 """
 

@@ -6,8 +6,7 @@ each on a handful of scalars, so the calls' fixed cost, not the arithmetic, sets
 XLA hoists a ``while`` loop that accesses fewer bytes than a threshold (1 kB by default) into
 a single compiled function instead. The engine's loops access a few MB (the held noise
 samples, the fault windows, the records of a log block), so hfvlab raises the threshold.
-Measured on 2 cores (docs/decisions.md, ``benchmarks/engine.py``): a 300-s run at dt = 1 ms,
-LQR 5.1 -> 0.6-1.0 s, PFCC 18.8 -> 2.5-3.1 s; records equal to rounding.
+The measured effect is in docs/decisions.md (``benchmarks/engine.py`` prints it).
 
 ``xla_backend_extra_options`` is a map of backend options: a key that a jaxlib does not know
 is ignored there, so the flag is safe across the pinned versions (an unknown top-level flag
