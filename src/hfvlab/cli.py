@@ -7,9 +7,11 @@ wrong and exits with code 2, without a traceback and without leaving files behin
 from __future__ import annotations
 
 import json
+import math
 import sys
 from typing import Annotated
 
+import numpy as np
 import typer
 
 from hfvlab._io import write_text_atomic
@@ -267,6 +269,57 @@ def bounds(
             f"{prm['ell'] / prm['eps_chi']:g} 1/s)"
         )
     typer.echo("the radius of (30) needs the unknown disturbance bounds of C_2 (24): not computed")
+
+
+@app.command()
+def authority(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            help="seeds (uncertainty draws), comma-separated; default: the scenario's"
+        ),  # fmt: skip
+    ] = None,
+    step: Annotated[float, typer.Option(help="time grid [s]")] = 1.0,
+    overrides: Overrides = None,
+) -> None:
+    """Control authority: the inputs the plant needs to fly the reference against those its
+    actuators give under the faults (a need out of reach: no controller can track there)."""
+    from hfvlab.analysis.authority import scenario_authority
+    from hfvlab.scenarios.load import ScenarioError
+
+    if not step > 0.0:
+        fail(f"--step: must be positive (got {step})")
+    sc = _load(scenario, overrides)
+    try:
+        seed_list = [sc.seed] if seeds is None else [int(v) for v in seeds.split(",")]
+    except ValueError:
+        fail(f"--seeds: expected integers separated by commas (got {seeds!r})")
+    typer.echo(
+        f"{scenario}: quasi-steady flight along the reference (docs/robustness.md); vehicle "
+        f"{sc.vehicle}: flexible-mode and canard data ASSUMED (docs/vehicle.md)"
+    )
+    deg = math.degrees
+    for seed in seed_list:
+        try:
+            a = scenario_authority(sc.model_copy(update={"seed": seed}), step, scenario)
+        except ScenarioError as e:
+            fail(str(e))
+        m = a.margins
+        worst = {k: (float(np.nanmin(v)), float(a.t[np.nanargmin(v)])) for k, v in m.items()}
+        verdict = ("within reach" if a.feasible
+                   else f"OUT OF REACH from t = {a.first_shortfall():g} s")  # fmt: skip
+        typer.echo(
+            f"seed {seed}: {verdict}; needs Phi {np.nanmin(a.Phi):.3f}-{np.nanmax(a.Phi):.3f}, "
+            f"delta_e {deg(np.nanmin(a.delta_e)):.2f}-{deg(np.nanmax(a.delta_e)):.2f} deg, "
+            f"alpha {deg(np.nanmin(a.alpha)):.2f}-{deg(np.nanmax(a.alpha)):.2f} deg; "
+            f"smallest margins: Phi up {worst['Phi_up'][0]:+.3f} (t = {worst['Phi_up'][1]:g} s), "
+            f"Phi down {worst['Phi_down'][0]:+.3f} (t = {worst['Phi_down'][1]:g} s), "
+            f"delta_e up {deg(worst['delta_e_up'][0]):+.2f} deg "
+            f"(t = {worst['delta_e_up'][1]:g} s), "
+            f"delta_e down {deg(worst['delta_e_down'][0]):+.2f} deg "
+            f"(t = {worst['delta_e_down'][1]:g} s)"
+        )  # fmt: skip
 
 
 @app.command("step-size")

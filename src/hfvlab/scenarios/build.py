@@ -84,6 +84,36 @@ def uncertainty_sigma(sc: Scenario, key) -> dict:
     return sig
 
 
+def scenario_keys(sc: Scenario):
+    """(noise key, uncertainty key) of the scenario's seed."""
+    return jax.random.split(jax.random.PRNGKey(sc.seed))
+
+
+def perturbed_plant(sc: Scenario, nominal, k_unc):
+    """(plant flown, sigma_i applied): the nominal vehicle with the scenario's uncertainty
+    and, with ``uncertainty.ganging = "plant"``, the canard linkage calibrated on it."""
+    sigma = uncertainty_sigma(sc, k_unc)
+    plant = apply_uncertainty(nominal, sigma) if sigma else nominal
+    if sigma and sc.uncertainty.ganging == "plant" and nominal.has_canard:
+        # the ganging linkage calibrated on the vehicle flown: the canard cancels the
+        # elevator lift of the perturbed plant (without it, independent draws of C_L^de and
+        # C_L^dc leave a residual elevator lift: docs/pfcc-diagnosis.md)
+        plant = plant.replace(k_ec=-plant.CL_de / plant.CL_dc)
+    return plant, sigma
+
+
+def actuator_config(sc: Scenario) -> ActuatorConfig:
+    """Limits and elevator gains of ``[actuators]`` (angles converted to rad)."""
+    a = sc.actuators
+    return ActuatorConfig(a.Phi_min, a.Phi_max, D(a.delta_max_deg), a.zeta_e1, a.zeta_e2)
+
+
+def reference_prefilter(sc: Scenario) -> StepPrefilter:
+    """The reference of ``[reference]``: steps through the triple-pole prefilter."""
+    r = sc.reference
+    return StepPrefilter(r.V0, r.h0, r.dV, r.dh, r.omega_V, r.omega_h, r.t_step)
+
+
 def build(
     sc: Scenario,
     controller: str | AbstractController | None = None,
@@ -111,15 +141,8 @@ def build(
         tr = trim(nominal, ini.V, ini.h, check_region=False)
     except TrimError as e:
         raise ScenarioError(source, "initial", str(e)) from None
-    key = jax.random.PRNGKey(sc.seed)
-    k_noise, k_unc = jax.random.split(key)
-    sigma = uncertainty_sigma(sc, k_unc)
-    plant = apply_uncertainty(nominal, sigma) if sigma else nominal
-    if sigma and sc.uncertainty.ganging == "plant" and nominal.has_canard:
-        # the ganging linkage calibrated on the vehicle flown: the canard cancels the
-        # elevator lift of the perturbed plant (without it, independent draws of C_L^de and
-        # C_L^dc leave a residual elevator lift: docs/pfcc-diagnosis.md)
-        plant = plant.replace(k_ec=-plant.CL_de / plant.CL_dc)
+    k_noise, k_unc = scenario_keys(sc)
+    plant, sigma = perturbed_plant(sc, nominal, k_unc)
 
     # the initial trim: of the nominal vehicle, or of the plant this run flies
     tr_x = tr
@@ -136,11 +159,9 @@ def build(
     u0 = np.asarray(tr_x.inputs, dtype=float)
     xdot0 = np.asarray(rhs(0.0, jnp.asarray(x0), ganged_inputs(plant, u0[0], u0[1]), plant))
 
-    a = sc.actuators
-    act = ActuatorConfig(a.Phi_min, a.Phi_max, D(a.delta_max_deg), a.zeta_e1, a.zeta_e2)
+    act = actuator_config(sc)
     faults = fault_schedule(sc, source)
-    r = sc.reference
-    pre = StepPrefilter(r.V0, r.h0, r.dV, r.dh, r.omega_V, r.omega_h, r.t_step)
+    pre = reference_prefilter(sc)
     env = envelopes(sc)
     gm = sc.disturbances.gauss_markov
     sn = sc.disturbances.sinusoid

@@ -1,0 +1,172 @@
+"""Control authority along the reference: the inputs the flown plant needs, against the
+inputs its actuators can give (not in the paper).
+
+At each time t of a grid the vehicle is put on the reference in quasi-steady flight:
+V = V_r, h = h_r, gamma = asin((h_r_dot - d_h) / V_r), Q = gamma_r_dot (so that alpha stays
+constant), and alpha, Phi, delta_e and the flexible deflections eta are solved from
+
+    V_dot = V_r_dot - d_V,   gamma_dot = gamma_r_dot,   Q_dot = 0,   eta_ddot = 0
+
+with eq. (1) of the plant that the scenario flies (its own, possibly perturbed,
+coefficients). d_V, d_h are the scenario's sinusoidal perturbations at t; the Gauss-Markov
+processes (17) have zero mean and are left out. The inputs available at t are those of the
+actuator chain with the fault factors (6)-(7) in force, both elevators commanded alike (as
+every controller here commands them): for a command range [-delta_max, delta_max] and
+[Phi_min, Phi_max] the positions range over [chain(lowest), chain(highest)].
+
+A need outside the available range means that no controller can hold the vehicle on the
+reference there: any run must leave its envelopes. The check is necessary, not sufficient:
+it leaves no room for the transients, the disturbances or the start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from scipy.optimize import root
+
+from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
+from hfvlab.actuators.faults import FaultArrays, fault_factors
+from hfvlab.disturbances.sinusoid import sinusoid_at
+from hfvlab.reference.prefilter import StepPrefilter, reference_at
+from hfvlab.vehicle.dynamics import ganged_inputs, rhs
+from hfvlab.vehicle.parameters import VehicleParams
+
+
+def _residual(z, V, h, gamma, Q, V_dot, gamma_dot, p: VehicleParams):
+    """Quasi-steady residuals for z = [alpha, Phi, delta_e, eta_1, eta_2]."""
+    alpha, Phi, delta_e, eta = z[0], z[1], z[2], z[3:5]
+    x = jnp.stack([V, h, gamma, alpha, Q, eta[0], 0.0, eta[1], 0.0])
+    xd = rhs(0.0, x, ganged_inputs(p, Phi, delta_e), p)
+    # scaled so that every residual is O(1) near a solution, as the level trim's
+    return jnp.stack([xd[0] - V_dot, V * (xd[2] - gamma_dot), xd[4] * 10.0, xd[6], xd[8]])
+
+
+# the vehicle is an argument, not closed over: one compilation serves every perturbed plant
+_RESIDUAL = jax.jit(_residual)
+_JACOBIAN = jax.jit(jax.jacfwd(_residual))
+
+
+def input_ranges(act: ActuatorConfig, sigma, nu) -> tuple[tuple[float, float], ...]:
+    """((Phi_lo, Phi_hi), (delta_e_lo, delta_e_hi)) [-, rad]: the positions the chain gives
+    for the lowest and the highest commands (both elevators alike) under the fault factors
+    sigma (3,), nu (3,). The chain is monotone for sigma >= 0, so these are its range."""
+    low = positions_from_factors(act, sigma, nu, jnp.array([-act.delta_max, -act.delta_max,
+                                                            act.Phi_min]))  # fmt: skip
+    high = positions_from_factors(act, sigma, nu, jnp.array([act.delta_max, act.delta_max,
+                                                             act.Phi_max]))  # fmt: skip
+    return ((float(low["Phi"]), float(high["Phi"])),
+            (float(low["delta_e"]), float(high["delta_e"])))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Authority:
+    """Needed and available inputs on a time grid (arrays of one entry per time).
+
+    alpha, delta_e, delta_e_lo, delta_e_hi in rad; NaN where no quasi-steady flight exists.
+    """
+
+    t: np.ndarray
+    alpha: np.ndarray
+    Phi: np.ndarray
+    delta_e: np.ndarray
+    Phi_lo: np.ndarray
+    Phi_hi: np.ndarray
+    delta_e_lo: np.ndarray
+    delta_e_hi: np.ndarray
+
+    @property
+    def margins(self) -> dict[str, np.ndarray]:
+        """Available minus needed, per time: Phi_up = Phi_hi - Phi, Phi_down = Phi - Phi_lo,
+        delta_e_up, delta_e_down likewise [rad]; negative: out of reach."""
+        return {
+            "Phi_up": self.Phi_hi - self.Phi,
+            "Phi_down": self.Phi - self.Phi_lo,
+            "delta_e_up": self.delta_e_hi - self.delta_e,
+            "delta_e_down": self.delta_e - self.delta_e_lo,
+        }
+
+    @property
+    def feasible(self) -> bool:
+        """True when every need lies within reach at every time of the grid."""
+        m = self.margins
+        return bool(all(np.all(np.isfinite(v)) and np.all(v >= 0.0) for v in m.values()))
+
+    def first_shortfall(self) -> float:
+        """First time [s] at which a need is out of reach (or unsolvable); inf if none."""
+        m = np.stack(list(self.margins.values()))
+        bad = ~np.all(np.isfinite(m) & (m >= 0.0), axis=0)
+        return float(self.t[np.argmax(bad)]) if bad.any() else math.inf
+
+
+def authority_along_reference(
+    plant: VehicleParams,
+    prefilter: StepPrefilter,
+    act: ActuatorConfig,
+    faults: FaultArrays,
+    times,
+    sinusoid: tuple[float, float, float, float] | None = None,
+    guess=None,
+) -> Authority:
+    """Needed inputs along the reference and the inputs available, at ``times`` [s].
+
+    ``sinusoid``: (t_start, amp_V, amp_h, omega) of the perturbations of §5, or None.
+    ``guess``: [alpha, Phi, delta_e, eta_1, eta_2] to start the first solve (default: near
+    the level trim of the paper's vehicle); each later solve starts from the previous one.
+    """
+    times = np.asarray(times, dtype=float)
+    z = np.array([math.radians(3.0), 0.4, math.radians(11.0), 0.0, 0.0]) if guess is None \
+        else np.asarray(guess, dtype=float)  # fmt: skip
+    rows = []
+    for t in times:
+        r = reference_at(prefilter, t)
+        V, V_dot = float(r.V), float(r.V_dot)
+        h_dot, h_ddot = float(r.h_dot), float(r.h_ddot)
+        d = np.zeros(5) if sinusoid is None else np.asarray(sinusoid_at(t, *sinusoid))
+        s = (h_dot - d[1]) / V
+        gamma = math.asin(s)
+        # d/dt asin((h_r_dot - d_h) / V_r); the perturbation's rate is left out (slow, pi/10)
+        gamma_dot = (h_ddot * V - (h_dot - d[1]) * V_dot) / (V**2 * math.cos(gamma))
+        args = (V, float(r.h), gamma, gamma_dot, V_dot - d[0], gamma_dot, plant)
+        sol = root(lambda zz, a=args: np.asarray(_RESIDUAL(zz, *a)), z,
+                   jac=lambda zz, a=args: np.asarray(_JACOBIAN(zz, *a)), method="hybr",
+                   options={"xtol": 1e-12})  # fmt: skip
+        ok = (
+            bool(np.all(np.isfinite(sol.x)))
+            and float(np.max(np.abs(np.asarray(_RESIDUAL(sol.x, *args))))) < 1e-8
+        )
+        if ok:
+            z = sol.x
+        sigma, nu = fault_factors(faults, t)
+        (P_lo, P_hi), (d_lo, d_hi) = input_ranges(act, sigma, nu)
+        need = sol.x[:3] if ok else np.full(3, np.nan)
+        rows.append((t, *need, P_lo, P_hi, d_lo, d_hi))
+    a = np.array(rows)
+    return Authority(*(a[:, k] for k in range(8)))
+
+
+def scenario_authority(sc, step: float = 1.0, source: str = "scenario") -> Authority:
+    """:func:`authority_along_reference` for a validated scenario: the plant it flies (its
+    seed's uncertainty draw), its reference, actuators, faults and sinusoids, on a grid of
+    ``step`` seconds over its duration."""
+    from hfvlab.scenarios.build import (
+        actuator_config,
+        fault_schedule,
+        perturbed_plant,
+        reference_prefilter,
+        scenario_keys,
+    )
+    from hfvlab.vehicle.parameters import get_vehicle
+
+    plant, _ = perturbed_plant(sc, get_vehicle(sc.vehicle), scenario_keys(sc)[1])
+    sn = sc.disturbances.sinusoid
+    sinus = (sn.t_start, sn.amp_V, sn.amp_h, sn.omega) if sn.enabled else None
+    n = int(math.floor(sc.duration / step + 1e-9))
+    return authority_along_reference(
+        plant, reference_prefilter(sc), actuator_config(sc),
+        fault_schedule(sc, source).arrays(), np.arange(n + 1) * step, sinus,
+    )  # fmt: skip
