@@ -168,3 +168,48 @@ def test_filter_start_compiles_the_laws_once_for_every_run():
     sc = load_scenario(PAPER, ["duration=1", "seed=7", "initial.V=7750.0"])
     build(sc, check_initial=False)
     assert _compiled_compute(PFCC)._cache_size() == n
+
+
+def _thrust_command(overrides, delta_e):
+    """Phi_cmd of the working form at t = 0 of the paper scenario, with the elevator measured
+    at ``delta_e`` [rad] instead of its trim position; also returns the built scenario."""
+    from hfvlab.control.base import Signals
+
+    b = build(load_scenario(PAPER, ["duration=0.1"] + overrides), check_initial=False)
+    ctx = b.context
+    sig = Signals(np.asarray(0.0), np.asarray(ctx.x0), ctx.u0[0], delta_e, ctx.ref0, ctx.env0)
+    out = b.controller.compute(sig, b.setup.c0, b.setup.cparams)
+    return float(out.commands[2]), b
+
+
+def test_partial_drag_feedforward_leaves_that_share_of_the_drag_out_of_Phi():
+    from hfvlab._small import small_dot
+    from hfvlab.vehicle.decomposition import velocity_regressors
+
+    de = 0.3  # rad, measured; the trim is ~0.2 rad
+    base, b = _thrust_command([], de)
+    # the switch on with w = 1 is the law of (4) to the bit
+    same, _ = _thrust_command(["gains.pfcc.partial_drag_feedforward=true",
+                               "gains.pfcc.elevator_drag_weight=1.0"], de)  # fmt: skip
+    assert same == base
+    # w = 0: f_V at the trim's delta_e*; with exact inversion and xi_hat_Phi(0) = 1 the law
+    # Phi = -(... + phi f_V ...) / (phi g_V) moves by -(f_V(delta_e*) - f_V(delta_e)) / g_V,
+    # computed here from the regressors of (4) alone
+    zero, _ = _thrust_command(["gains.pfcc.partial_drag_feedforward=true",
+                               "gains.pfcc.elevator_drag_weight=0.0"], de)  # fmt: skip
+    nom, x0, de_trim = b.context.nominal, np.asarray(b.context.x0), b.context.trim0.inputs[1]
+    r_m, r_t = velocity_regressors(nom, x0, de), velocity_regressors(nom, x0, de_trim)
+    fV = lambda r: float(small_dot(r.zeta, r.f))
+    gV = float(small_dot(r_m.zeta, r_m.g))
+    assert zero - base == pytest.approx(-(fV(r_t) - fV(r_m)) / gV, rel=1e-9)
+    assert zero < base  # less drag fed forward (delta_e above the trim): less fuel
+
+
+def test_bad_drag_weight_refused():
+    from hfvlab.scenarios.load import ScenarioError
+
+    for bad, msg in (("gains.pfcc.elevator_drag_weight=1.5", "elevator_drag_weight must lie"),
+                     ("gains.pfcc.zero_delay_feedback=true", "exclude each other")):  # fmt: skip
+        with pytest.raises(ScenarioError, match=msg):
+            build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.partial_drag_feedforward=true",
+                                        bad]))  # fmt: skip

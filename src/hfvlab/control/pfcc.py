@@ -44,7 +44,11 @@ Two forms, chosen with the parameter ``form``:
       h slowest), the command filters made faster than the loops they feed, and their powers
       near-linear (p1 = 1.02, q1 = 0.98: §5's 1.1, 0.9 drive a 6.4-Hz limit cycle).
 
-    Options off in both forms: ``virtual_limits`` (magnitude limits before the filters) and
+    Options off in both forms: ``virtual_limits`` (magnitude limits before the filters),
+    ``partial_drag_feedforward`` (f_V at delta_e* + w (delta_e - delta_e*), w =
+    ``elevator_drag_weight``: a share 1 - w of the elevator drag's variation is left to the
+    velocity observer instead of being fed through Phi at once, which breaks part of the path
+    delta_e -> drag -> Phi -> thrust moment -> delta_e) and
     ``zero_delay_feedback`` (f_V needs delta_e and f_Q needs Phi, which the same laws
     command; ``zero_delay_passes`` fixed-point passes through the actuators replace the
     positions measured one integration step earlier). The latter was a change of the
@@ -118,6 +122,12 @@ PAPER_GAINS = dict(
     # order of the observer: 2 estimates d_x, 3 also its rate (same poles, less lag for a
     # drifting d_x such as the Gauss-Markov processes (17))
     observer_order=2,
+    # partial_drag_feedforward: f_V of the velocity law (and of the observer's model) at the
+    # elevator position delta_e* + w (delta_e - delta_e*), delta_e* of the initial trim, so
+    # that a share 1 - w of the elevator drag's variation is left to the velocity observer
+    # instead of being fed through Phi at once (the switch off: w = 1, the measured position
+    # as in (4))
+    elevator_drag_weight=0.5,
 )  # fmt: skip
 
 #: The changes the working form makes, each a switch that can be turned off alone.
@@ -129,9 +139,9 @@ SWITCHES = (
     "disturbance_observer",
     "smooth_compensator",
 )
-#: Further changes available as options, off in both forms (the ablation showed that they do
-#: not help on the paper scenario: docs/pfcc-diagnosis.md).
-OPTIONAL_SWITCHES = ("virtual_limits", "zero_delay_feedback")
+#: Further changes available as options, off in both forms (docs/pfcc-diagnosis.md gives what
+#: each does on the paper scenario).
+OPTIONAL_SWITCHES = ("virtual_limits", "zero_delay_feedback", "partial_drag_feedforward")
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
@@ -211,6 +221,8 @@ class PFCCParams:
     norm: float  # 1.0: normalized fault adaptation; 0.0: printed
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
+    drag_w: float  # elevator_drag_weight
+    de_trim: float  # delta_e* of the initial trim [rad]
     # lumped-disturbance observer on: a static field (part of the compiled structure), so
     # that a run with it off (the printed form) costs nothing for it
     observer: bool = field(metadata=dict(static=True))
@@ -290,6 +302,15 @@ class PFCC(AbstractController):
             )
         if prm["observer_order"] not in (2, 3):
             raise ControllerError(f"observer_order must be 2 or 3 (got {prm['observer_order']})")
+        w_drag = float(prm["elevator_drag_weight"])
+        if not 0.0 <= w_drag <= 1.0:
+            raise ControllerError(f"elevator_drag_weight must lie in [0, 1] (got {w_drag})")
+        if not prm["partial_drag_feedforward"]:
+            w_drag = 1.0
+        elif prm["zero_delay_feedback"]:
+            # its fixed-point passes evaluate f_V at the positions of the commands themselves
+            raise ControllerError("partial_drag_feedforward and zero_delay_feedback exclude "
+                                  "each other")  # fmt: skip
         V0 = float(ctx.x0[0])
         cp = PFCCParams(
             nominal=p,
@@ -310,6 +331,7 @@ class PFCC(AbstractController):
             limits=limits, norm=1.0 if prm["normalized_adaptation"] else 0.0,
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
+            drag_w=w_drag, de_trim=float(ctx.trim0.inputs[1]),
             observer=bool(prm["disturbance_observer"]),
             obs_omega=jnp.broadcast_to(jnp.asarray(prm["observer_omega"], dtype=float), (5,)),
             obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
@@ -385,7 +407,10 @@ class PFCC(AbstractController):
             printed = -xi * c_ * sg(Z_i * xi * c_, eps)
             return (cp.exact * (-xi * c_) + (1.0 - cp.exact) * printed) / gain
 
-        rv = velocity_regressors(nom, x, sig.delta_e)
+        # partial_drag_feedforward: f_V at delta_e* + w (delta_e - delta_e*), written so that
+        # w = 1 (the switch off) gives the measured delta_e of (4) to the bit
+        de_drag = sig.delta_e - (1.0 - cp.drag_w) * (sig.delta_e - cp.de_trim)
+        rv = velocity_regressors(nom, x, de_drag)
         rg = gamma_regressors(nom, x)
         ra = alpha_regressors(nom, x)
         rq = pitch_regressors(nom, x, sig.Phi)
