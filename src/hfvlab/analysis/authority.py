@@ -33,34 +33,49 @@ from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
 from hfvlab.actuators.faults import FaultArrays, fault_factors
 from hfvlab.disturbances.sinusoid import sinusoid_at
 from hfvlab.reference.prefilter import StepPrefilter, reference_at
-from hfvlab.vehicle.dynamics import ganged_inputs, rhs
-from hfvlab.vehicle.parameters import VehicleParams
-
-
-def _residual(z, V, h, gamma, Q, V_dot, gamma_dot, p: VehicleParams):
-    """Quasi-steady residuals for z = [alpha, Phi, delta_e, eta_1, eta_2]."""
-    alpha, Phi, delta_e, eta = z[0], z[1], z[2], z[3:5]
-    x = jnp.stack([V, h, gamma, alpha, Q, eta[0], 0.0, eta[1], 0.0])
-    xd = rhs(0.0, x, ganged_inputs(p, Phi, delta_e), p)
-    # scaled so that every residual is O(1) near a solution, as the level trim's
-    return jnp.stack([xd[0] - V_dot, V * (xd[2] - gamma_dot), xd[4] * 10.0, xd[6], xd[8]])
-
+from hfvlab.scenarios.build import (
+    actuator_config,
+    fault_schedule,
+    perturbed_plant,
+    reference_prefilter,
+    scenario_keys,
+)
+from hfvlab.vehicle.parameters import VehicleParams, get_vehicle
+from hfvlab.vehicle.trim import steady_residual
 
 # the vehicle is an argument, not closed over: one compilation serves every perturbed plant
-_RESIDUAL = jax.jit(_residual)
-_JACOBIAN = jax.jit(jax.jacfwd(_residual))
+_RESIDUAL = jax.jit(steady_residual)
+_JACOBIAN = jax.jit(jax.jacfwd(steady_residual))
+
+
+def _ranges(act: ActuatorConfig, sigma, nu):
+    """[Phi_lo, Phi_hi, delta_e_lo, delta_e_hi] (4,) of :func:`input_ranges`, as an array."""
+    low = positions_from_factors(act, sigma, nu, jnp.array([-act.delta_max, -act.delta_max,
+                                                            act.Phi_min]))  # fmt: skip
+    high = positions_from_factors(act, sigma, nu, jnp.array([act.delta_max, act.delta_max,
+                                                             act.Phi_max]))  # fmt: skip
+    return jnp.stack([low["Phi"], high["Phi"], low["delta_e"], high["delta_e"]])
 
 
 def input_ranges(act: ActuatorConfig, sigma, nu) -> tuple[tuple[float, float], ...]:
     """((Phi_lo, Phi_hi), (delta_e_lo, delta_e_hi)) [-, rad]: the positions the chain gives
     for the lowest and the highest commands (both elevators alike) under the fault factors
     sigma (3,), nu (3,). The chain is monotone for sigma >= 0, so these are its range."""
-    low = positions_from_factors(act, sigma, nu, jnp.array([-act.delta_max, -act.delta_max,
-                                                            act.Phi_min]))  # fmt: skip
-    high = positions_from_factors(act, sigma, nu, jnp.array([act.delta_max, act.delta_max,
-                                                             act.Phi_max]))  # fmt: skip
-    return ((float(low["Phi"]), float(high["Phi"])),
-            (float(low["delta_e"]), float(high["delta_e"])))  # fmt: skip
+    r = [float(v) for v in _ranges(act, sigma, nu)]
+    return (r[0], r[1]), (r[2], r[3])
+
+
+def _time_signals(prefilter, act, faults, sinusoid, times):
+    """What depends on time alone, for every time at once (one vectorised evaluation instead
+    of a few hundred small JAX calls per time): the reference, the perturbations (5,) and the
+    available ranges (4,)."""
+
+    def at(t):
+        d = jnp.zeros(5) if sinusoid is None else sinusoid_at(t, *sinusoid)
+        return reference_at(prefilter, t), d, _ranges(act, *fault_factors(faults, t))
+
+    ref, d, ranges = jax.vmap(at)(jnp.asarray(times))
+    return jax.tree_util.tree_map(np.asarray, (ref, d, ranges))
 
 
 @dataclass(frozen=True)
@@ -121,17 +136,17 @@ def authority_along_reference(
     times = np.asarray(times, dtype=float)
     z = np.array([math.radians(3.0), 0.4, math.radians(11.0), 0.0, 0.0]) if guess is None \
         else np.asarray(guess, dtype=float)  # fmt: skip
+    ref, dist, ranges = _time_signals(prefilter, act, faults, sinusoid, times)
     rows = []
-    for t in times:
-        r = reference_at(prefilter, t)
-        V, V_dot = float(r.V), float(r.V_dot)
-        h_dot, h_ddot = float(r.h_dot), float(r.h_ddot)
-        d = np.zeros(5) if sinusoid is None else np.asarray(sinusoid_at(t, *sinusoid))
+    for k, t in enumerate(times):
+        V, V_dot = float(ref.V[k]), float(ref.V_dot[k])
+        h_dot, h_ddot = float(ref.h_dot[k]), float(ref.h_ddot[k])
+        d = dist[k]
         s = (h_dot - d[1]) / V
         gamma = math.asin(s)
         # d/dt asin((h_r_dot - d_h) / V_r); the perturbation's rate is left out (slow, pi/10)
         gamma_dot = (h_ddot * V - (h_dot - d[1]) * V_dot) / (V**2 * math.cos(gamma))
-        args = (V, float(r.h), gamma, gamma_dot, V_dot - d[0], gamma_dot, plant)
+        args = (V, float(ref.h[k]), gamma, gamma_dot, V_dot - d[0], gamma_dot, plant)
         sol = root(lambda zz, a=args: np.asarray(_RESIDUAL(zz, *a)), z,
                    jac=lambda zz, a=args: np.asarray(_JACOBIAN(zz, *a)), method="hybr",
                    options={"xtol": 1e-12})  # fmt: skip
@@ -141,10 +156,8 @@ def authority_along_reference(
         )
         if ok:
             z = sol.x
-        sigma, nu = fault_factors(faults, t)
-        (P_lo, P_hi), (d_lo, d_hi) = input_ranges(act, sigma, nu)
         need = sol.x[:3] if ok else np.full(3, np.nan)
-        rows.append((t, *need, P_lo, P_hi, d_lo, d_hi))
+        rows.append((t, *need, *ranges[k]))
     a = np.array(rows)
     return Authority(*(a[:, k] for k in range(8)))
 
@@ -153,15 +166,6 @@ def scenario_authority(sc, step: float = 1.0, source: str = "scenario") -> Autho
     """:func:`authority_along_reference` for a validated scenario: the plant it flies (its
     seed's uncertainty draw), its reference, actuators, faults and sinusoids, on a grid of
     ``step`` seconds over its duration."""
-    from hfvlab.scenarios.build import (
-        actuator_config,
-        fault_schedule,
-        perturbed_plant,
-        reference_prefilter,
-        scenario_keys,
-    )
-    from hfvlab.vehicle.parameters import get_vehicle
-
     plant, _ = perturbed_plant(sc, get_vehicle(sc.vehicle), scenario_keys(sc)[1])
     sn = sc.disturbances.sinusoid
     sinus = (sn.t_start, sn.amp_V, sn.amp_h, sn.omega) if sn.enabled else None
