@@ -305,8 +305,14 @@ def authority(
             a = scenario_authority(sc.model_copy(update={"seed": seed}), step, scenario)
         except ScenarioError as e:
             fail(str(e))
+        if not np.isfinite(a.alpha).any():
+            typer.echo(f"seed {seed}: OUT OF REACH: no quasi-steady flight at any time of "
+                       f"the grid")  # fmt: skip
+            continue
         m = a.margins
         worst = {k: (float(np.nanmin(v)), float(a.t[np.nanargmin(v)])) for k, v in m.items()}
+        # the least pitch acceleration either way: nose-up (delta_e lowest) and nose-down
+        up, down = np.nanargmin(a.Q_dot_lo), np.nanargmax(a.Q_dot_hi)
         verdict = ("within reach" if a.feasible
                    else f"OUT OF REACH from t = {a.first_shortfall():g} s")  # fmt: skip
         typer.echo(
@@ -318,8 +324,48 @@ def authority(
             f"delta_e up {deg(worst['delta_e_up'][0]):+.2f} deg "
             f"(t = {worst['delta_e_up'][1]:g} s), "
             f"delta_e down {deg(worst['delta_e_down'][0]):+.2f} deg "
-            f"(t = {worst['delta_e_down'][1]:g} s)"
+            f"(t = {worst['delta_e_down'][1]:g} s); pitch acceleration with delta_e at its "
+            f"lowest at least {a.Q_dot_lo[up]:+.3f} rad/s^2 (t = {a.t[up]:g} s), at its "
+            f"highest at most {a.Q_dot_hi[down]:+.3f} rad/s^2 (t = {a.t[down]:g} s)"
         )  # fmt: skip
+
+
+@app.command("start-margin")
+def start_margin(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            help="seeds (uncertainty draws), comma-separated; default: the scenario's"
+        ),  # fmt: skip
+    ] = None,
+    horizon: Annotated[float, typer.Option(help="optimised start [s]")] = 2.5,
+    overrides: Overrides = None,
+) -> None:
+    """The best open-loop start: elevator and fuel schedules that keep z_V and z_h furthest
+    inside their envelopes over the first seconds, on the plant the scenario flies (a
+    positive margin: the start can be flown; negative: inconclusive)."""
+    from hfvlab.analysis.start_margin import best_open_loop_start, summary
+    from hfvlab.scenarios.build import build
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    if not 0.0 < horizon <= sc.duration:
+        fail(f"--horizon: must lie in (0, duration = {sc.duration:g}] s (got {horizon})")
+    try:
+        seed_list = [sc.seed] if seeds is None else [int(v) for v in seeds.split(",")]
+    except ValueError:
+        fail(f"--seeds: expected integers separated by commas (got {seeds!r})")
+    typer.echo(
+        f"{scenario}: best open-loop start (docs/robustness.md); vehicle {sc.vehicle}: "
+        f"flexible-mode and canard data ASSUMED (docs/vehicle.md)"
+    )
+    for seed in seed_list:
+        try:
+            b = build(sc.model_copy(update={"seed": seed}), source=scenario, check_initial=False)
+        except ScenarioError as e:
+            fail(str(e))
+        typer.echo(f"seed {seed}: {summary(best_open_loop_start(b.setup, horizon))}")
 
 
 @app.command("step-size")

@@ -90,7 +90,39 @@ def test_cli_prints_the_function_and_refuses_bad_input():
     a = scenario_authority(load_scenario(PAPER), step=50.0)
     assert f"needs Phi {np.nanmin(a.Phi):.3f}-{np.nanmax(a.Phi):.3f}" in r.output
     assert "ASSUMED" in r.output
+    assert f"at least {np.nanmin(a.Q_dot_lo):+.3f} rad/s^2" in r.output
+    assert f"at most {np.nanmax(a.Q_dot_hi):+.3f} rad/s^2" in r.output
     r = runner.invoke(app, ["authority", str(PAPER), "--step", "0"])
     assert r.exit_code == 2 and "--step" in r.output and "Traceback" not in r.output
     r = runner.invoke(app, ["authority", str(PAPER), "--seeds", "0,x"])
     assert r.exit_code == 2 and "--seeds" in r.output
+
+
+def test_pitch_accelerations_at_the_elevator_limits_by_hand():
+    # level reference, no faults: the quasi-steady flight is the level trim (Q_dot = 0 at
+    # delta_e*), and the moment of (2)-(3) is affine in delta_e with the canard ganged, so
+    # Q_dot(delta_e) = qbar S cbar (C_M^de + k_ec C_M^dc) (delta_e - delta_e*) / I_yy, with
+    # qbar = rho0 exp(-(h - h0) / h_s) V^2 / 2 (eq. (2) and the exponential atmosphere)
+    p = get_vehicle("parker2007")
+    pre = StepPrefilter(7700.0, 85000.0, 0.0, 0.0, 0.04, 0.04)
+    a = authority_along_reference(p, pre, ActuatorConfig(), FaultSchedule().arrays(), [0.0])
+    tr = trim(p, 7700.0, 85000.0)
+    qbar = 0.5 * p.rho0 * math.exp(-(85000.0 - p.h0) / p.h_s) * 7700.0**2
+    M_de = qbar * p.S * p.cbar * (p.CM_de + p.k_ec * p.CM_dc) / p.Iyy
+    assert a.Q_dot_lo[0] == pytest.approx(M_de * (D(-20.0) - tr.delta_e), rel=1e-9)
+    assert a.Q_dot_hi[0] == pytest.approx(M_de * (D(20.0) - tr.delta_e), rel=1e-9)
+    # the paper's vehicle: the lowest position pitches the nose up, and the nose-down room
+    # is the smaller one (trim 11.5 deg of a 20 deg limit)
+    assert a.Q_dot_lo[0] > 0.0 > a.Q_dot_hi[0] > -a.Q_dot_lo[0]
+
+
+def test_cli_reports_a_plant_with_no_quasi_steady_flight(monkeypatch):
+    # no solution at any time of the grid: a verdict, not a traceback from the NaN margins
+    import hfvlab.analysis.authority as mod
+
+    nan = np.full(2, np.nan)
+    empty = mod.Authority(np.array([0.0, 50.0]), *([nan] * 9))
+    monkeypatch.setattr(mod, "scenario_authority", lambda *a, **k: empty)
+    r = CliRunner().invoke(app, ["authority", str(PAPER), "--seeds", "3"])
+    assert r.exit_code == 0, r.output
+    assert "seed 3: OUT OF REACH: no quasi-steady flight" in r.output

@@ -213,3 +213,47 @@ def test_bad_drag_weight_refused():
         with pytest.raises(ScenarioError, match=msg):
             build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.partial_drag_feedforward=true",
                                         bad]))  # fmt: skip
+
+
+def _start_output(overrides):
+    """The working form's output at t = 0 of the paper scenario (seed 0's uncertainty)."""
+    from hfvlab.control.base import Signals
+
+    b = build(load_scenario(PAPER, ["duration=0.1"] + overrides), check_initial=False)
+    ctx = b.context
+    sig = Signals(np.asarray(0.0), np.asarray(ctx.x0), ctx.u0[0], ctx.u0[1], ctx.ref0, ctx.env0)
+    return b.controller.compute(sig, b.setup.c0, b.setup.cparams), b
+
+
+def test_virtual_limits_one_number_or_below_and_above():
+    import math
+
+    from hfvlab.control.fixed_time_filter import fixed_time_filter
+    from hfvlab.scenarios.load import ScenarioError
+
+    on = ["gains.pfcc.virtual_limits=true"]
+    # seed 0's plant is out of the nominal trim: at t = 0 the laws ask for a nose-up pitch
+    # rate of about 3.9 deg/s (docs/pfcc-diagnosis.md §3), the gamma and alpha commands are
+    # within their 3-deg limits
+    out, b = _start_output(on + ["gains.pfcc.limit_Q_deg_s=[5.0, 1.0]"])
+    c0, cp = np.asarray(b.setup.c0), b.setup.cparams
+    d = out.diagnostics
+    assert d["Q_cmd"] > math.radians(1.0)
+    state = np.stack([c0[0:6:2], c0[1:6:2]])
+
+    def filters(Q_in):
+        # (8) evaluated directly on the filter states, with the Q filter's input given
+        x_in = np.array([d["gamma_cmd"], d["alpha_cmd"], Q_in])
+        return np.asarray(fixed_time_filter(state, x_in, cp.filt)).T.reshape(-1)
+
+    # 1 deg/s above: the Q filter is fed the limit
+    np.testing.assert_allclose(out.state_dot[:6], filters(math.radians(1.0)), rtol=1e-12)
+    # 5 deg/s above, 1 below: the command passes unchanged
+    out2, _ = _start_output(on + ["gains.pfcc.limit_Q_deg_s=[1.0, 5.0]"])
+    np.testing.assert_allclose(out2.state_dot[:6], filters(d["Q_cmd"]), rtol=1e-12)
+    # one number: the same limit on both sides
+    out3, _ = _start_output(on + ["gains.pfcc.limit_Q_deg_s=1.0"])
+    np.testing.assert_array_equal(out3.state_dot, out.state_dot)
+    for bad in ("[1.0, 2.0, 3.0]", "-1.0", "[0.0, 1.0]"):
+        with pytest.raises(ScenarioError, match="limit_Q_deg_s must be a positive number"):
+            build(load_scenario(PAPER, ["duration=0.1", *on, f"gains.pfcc.limit_Q_deg_s={bad}"]))

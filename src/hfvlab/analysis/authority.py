@@ -17,6 +17,12 @@ every controller here commands them): for a command range [-delta_max, delta_max
 A need outside the available range means that no controller can hold the vehicle on the
 reference there: any run must leave its envelopes. The check is necessary, not sufficient:
 it leaves no room for the transients, the disturbances or the start.
+
+How much room the elevator leaves for transients is given as pitch accelerations: Q_dot of
+eq. (1) in that quasi-steady flight with delta_e moved to the lowest and to the highest
+position available (everything else held). Q_dot is affine in delta_e (the moment of (2)-(3)
+is, with the canard ganged), so these two numbers bound every pitch acceleration a
+controller can ask there; on the paper's vehicle the lowest position pitches the nose up.
 """
 
 from __future__ import annotations
@@ -40,12 +46,23 @@ from hfvlab.scenarios.build import (
     reference_prefilter,
     scenario_keys,
 )
+from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import VehicleParams, get_vehicle
 from hfvlab.vehicle.trim import steady_residual
 
 # the vehicle is an argument, not closed over: one compilation serves every perturbed plant
 _RESIDUAL = jax.jit(steady_residual)
 _JACOBIAN = jax.jit(jax.jacfwd(steady_residual))
+
+
+@jax.jit
+def _pitch_accelerations(z, V, h, gamma, Q, delta_e_lo, delta_e_hi, p: VehicleParams):
+    """Q_dot [rad/s^2] of eq. (1) at the quasi-steady flight z = [alpha, Phi, delta_e, eta_1,
+    eta_2] (as :func:`hfvlab.vehicle.trim.steady_residual`), with delta_e replaced by
+    ``delta_e_lo`` and by ``delta_e_hi``: (2,)."""
+    x = jnp.stack([V, h, gamma, z[0], Q, z[3], 0.0, z[4], 0.0])
+    q_dot = lambda de: rhs(0.0, x, ganged_inputs(p, z[1], de), p)[4]
+    return jnp.stack([q_dot(delta_e_lo), q_dot(delta_e_hi)])
 
 
 def _ranges(act: ActuatorConfig, sigma, nu):
@@ -82,7 +99,9 @@ def _time_signals(prefilter, act, faults, sinusoid, times):
 class Authority:
     """Needed and available inputs on a time grid (arrays of one entry per time).
 
-    alpha, delta_e, delta_e_lo, delta_e_hi in rad; NaN where no quasi-steady flight exists.
+    alpha, delta_e, delta_e_lo, delta_e_hi in rad; Q_dot_lo, Q_dot_hi [rad/s^2]: the pitch
+    acceleration with delta_e at delta_e_lo and at delta_e_hi, the rest as the quasi-steady
+    flight. NaN where no quasi-steady flight exists.
     """
 
     t: np.ndarray
@@ -93,6 +112,8 @@ class Authority:
     Phi_hi: np.ndarray
     delta_e_lo: np.ndarray
     delta_e_hi: np.ndarray
+    Q_dot_lo: np.ndarray
+    Q_dot_hi: np.ndarray
 
     @property
     def margins(self) -> dict[str, np.ndarray]:
@@ -157,9 +178,12 @@ def authority_along_reference(
         if ok:
             z = sol.x
         need = sol.x[:3] if ok else np.full(3, np.nan)
-        rows.append((t, *need, *ranges[k]))
+        pitch = (np.asarray(_pitch_accelerations(sol.x, V, args[1], gamma, gamma_dot,
+                                                 ranges[k][2], ranges[k][3], plant))
+                 if ok else np.full(2, np.nan))  # fmt: skip
+        rows.append((t, *need, *ranges[k], *pitch))
     a = np.array(rows)
-    return Authority(*(a[:, k] for k in range(8)))
+    return Authority(*(a[:, k] for k in range(10)))
 
 
 def scenario_authority(sc, step: float = 1.0, source: str = "scenario") -> Authority:

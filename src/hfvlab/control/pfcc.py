@@ -167,13 +167,30 @@ WORKING_OPTIONS = dict(
     # (the measured gamma, alpha, Q, so that z_gamma(0) = z_alpha(0) = z_Q(0) = 0)
     filter_init="command",
     eps_chi=0.01,  # boundary width of the smoothed sgn in (9)
-    limit_gamma_deg=3.0,  # |gamma_cmd - 0| limit
-    limit_alpha_deg=3.0,  # |alpha_cmd - alpha_trim| limit
-    limit_Q_deg_s=5.0,  # |Q_cmd| limit
+    # virtual_limits, each one number (symmetric) or [below, above] the centre: the pitch
+    # rate's may need to be asymmetric, since the elevator pitches the nose up several times
+    # harder than down on this vehicle (docs/pfcc-diagnosis.md §3)
+    limit_gamma_deg=3.0,  # gamma_cmd about 0 [deg]
+    limit_alpha_deg=3.0,  # alpha_cmd about alpha_trim [deg]
+    limit_Q_deg_s=5.0,  # Q_cmd about 0 [deg/s]
 )
 
 
 FILTERS = ("gamma", "alpha", "Q")
+#: the virtual_limits options, order gamma, alpha, Q
+LIMIT_KEYS = ("limit_gamma_deg", "limit_alpha_deg", "limit_Q_deg_s")
+
+
+def _limit_pair(prm: dict, key: str) -> list[float]:
+    """[below, above] [rad or rad/s] of a virtual command limit given in degrees as one
+    number (symmetric) or as [below, above] (each positive: the room under and over the
+    centre)."""
+    v = prm[key]
+    pair = [v, v] if isinstance(v, int | float) else list(v)
+    if len(pair) != 2 or not all(isinstance(x, int | float) and x > 0 for x in pair):
+        raise ControllerError(f"{key} must be a positive number or [below, above] of positive "
+                              f"numbers (got {v!r})")  # fmt: skip
+    return [math.radians(x) for x in pair]
 
 
 def filter_gains(prm: dict) -> dict[str, FilterGains]:
@@ -217,7 +234,7 @@ class PFCCParams:
     leak_target: float  # 0 (printed) or 1 (working)
     exact: float  # 1.0: exact inversion; 0.0: printed sg form
     eps_chi: float  # <= 0: printed sgn
-    limits: jnp.ndarray  # (3,) virtual command limits [rad, rad, rad/s]; inf: none
+    limits: jnp.ndarray  # (2, 3) virtual command limits below, above [rad, rad, rad/s]; inf: none
     norm: float  # 1.0: normalized fault adaptation; 0.0: printed
     alpha_trim: float
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
@@ -286,13 +303,10 @@ class PFCC(AbstractController):
             raise ControllerError(f"c_u must exceed 1/2 (got {c_u})")
         rho = 2 * c_x / (2 * c_x - 1)  # rho_x = 2c_x / (2c_x - 1) (below (15)); = 6 for 0.6
         rho_u = 2 * c_u / (2 * c_u - 1)  # rho_u likewise from c_u
-        d = math.radians
         limits = (
-            jnp.array(
-                [d(prm["limit_gamma_deg"]), d(prm["limit_alpha_deg"]), d(prm["limit_Q_deg_s"])]
-            )  # fmt: skip
+            jnp.array([_limit_pair(prm, k) for k in LIMIT_KEYS]).T
             if prm["virtual_limits"]
-            else jnp.full(3, jnp.inf)
+            else jnp.full((2, 3), jnp.inf)
         )
         om = prm["observer_omega"]
         if not (isinstance(om, int | float) or len(om) == 5) or not min(np.atleast_1d(om)) > 0:
@@ -477,7 +491,7 @@ class PFCC(AbstractController):
         lim = cp.limits
         centre = jnp.stack([0.0, cp.alpha_trim, 0.0])
         cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_cmd])
-        x_in = centre + jnp.clip(cmd - centre, -lim, lim)
+        x_in = centre + jnp.clip(cmd - centre, -lim[0], lim[1])
         f_filters = fixed_time_filter(jnp.stack([c[0:6:2], c[1:6:2]]), x_in, cp.filt)
         # state layout [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d, Q_d_dot]
         f_filters = f_filters.T.reshape(-1)
