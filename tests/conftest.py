@@ -5,4 +5,16 @@ import sys
 sys.path.insert(0, os.path.dirname(__file__))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+# The suite compiles far more than it simulates (short runs, each kernel compiled in several
+# processes: CLI, examples, Dask workers, which inherit this environment), so it runs XLA's
+# backend at optimisation level 0: the whole suite took 18.7 min instead of 32.6 min on the
+# same machine, the big kernels compile in 7-9 s instead of 27-31 s, and a 60-s PFCC run
+# takes 2.4 s instead of 0.8 s (docs/decisions.md). Benchmarks and users keep XLA's default;
+# an XLA_FLAGS that already sets the level wins. It must be set before JAX's first
+# computation, which is why it comes before the import of hfvlab.
+if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+    ).strip()
+
 import hfvlab  # noqa: E402,F401  (switches JAX to float64 before any test)
