@@ -40,17 +40,16 @@ def test_seed_0_leaves_its_altitude_envelope_on_the_held_trim_and_the_best_start
     # the optimised schedule keeps both envelopes, and re-integrating that schedule
     # independently gives the same margins (RK4 at 2 ms against DOP853 at 1e-10)
     setup = build(load_scenario(PAPER, ["duration=2.0"]), check_initial=False).setup
-    t = np.linspace(0.0, 1.0, 21)
+    sm = best_open_loop_start(setup, 1.0)
+    t = sm.t[::20]  # every 40 ms of its 2-ms grid, on which the 50-ms knots lie
     Phi0, de0 = (float(v) for v in setup.u_held0)
     _, mh_hold = _oracle_margins(setup, lambda _: de0, lambda _: Phi0, t)
     assert mh_hold.min() < 0.0
-    sm = best_open_loop_start(setup, 1.0)
     assert sm.kept
     mV, mh = _oracle_margins(setup, lambda s: np.interp(s, sm.t_delta, sm.knots_delta),
                              lambda s: np.interp(s, sm.t_Phi, sm.knots_Phi), t)  # fmt: skip
-    k = np.searchsorted(sm.t, t - 1e-9)
-    np.testing.assert_allclose(mV, sm.margin_V[k], atol=1e-4)
-    np.testing.assert_allclose(mh, sm.margin_h[k], atol=1e-4)
+    np.testing.assert_allclose(mV, sm.margin_V[::20], atol=1e-4)
+    np.testing.assert_allclose(mh, sm.margin_h[::20], atol=1e-4)
     assert min(mV.min(), mh.min()) > 0.0
     assert sm.smallest["h"][0] == sm.margin_h.min()
 

@@ -254,6 +254,8 @@ def test_virtual_limits_one_number_or_below_and_above():
     # one number: the same limit on both sides
     out3, _ = _start_output(on + ["gains.pfcc.limit_Q_deg_s=1.0"])
     np.testing.assert_array_equal(out3.state_dot, out.state_dot)
-    for bad in ("[1.0, 2.0, 3.0]", "-1.0", "[0.0, 1.0]"):
+    # a bad limit is refused whether the limits are on or not
+    for bad, switch in (("[1.0, 2.0, 3.0]", on), ("-1.0", on), ("[0.0, 1.0]", [])):
         with pytest.raises(ScenarioError, match="limit_Q_deg_s must be a positive number"):
-            build(load_scenario(PAPER, ["duration=0.1", *on, f"gains.pfcc.limit_Q_deg_s={bad}"]))
+            build(load_scenario(PAPER, ["duration=0.1", *switch,
+                                        f"gains.pfcc.limit_Q_deg_s={bad}"]))  # fmt: skip

@@ -20,7 +20,9 @@ Objective: a smooth minimum (log-sum-exp, sharpness ``beta``) of the margins ove
 and over V and h, each divided by its upper edge k_H(t) (the tight side of both envelopes),
 plus a small penalty on the flight-path error and pitch rate at the horizon, so that the
 end is a state that can be held and not a dive that happens to be inside the envelopes.
-Plant integration: RK4 at ``dt``; L-BFGS-B with the gradient from ``jax.grad``.
+Plant integration: RK4 at ``dt`` (the knots should lie on its grid: an RK4 step across a
+knot's kink loses accuracy); L-BFGS-B with the gradient from ``jax.grad``, sharpness raised
+in three stages (beta / 8, beta / 2, beta).
 """
 
 from __future__ import annotations
@@ -120,6 +122,24 @@ def _margins(setup, xs, ts):
     return mV, mh, env.k_H[:, :2], ref
 
 
+def _loss(z, setup, t_delta, t_Phi, ts, dt, beta):
+    """The objective of :func:`best_open_loop_start` for the knot vector z."""
+    xs = _trajectory(setup, z, t_delta, t_Phi, dt, ts.shape[0] - 1)
+    mV, mh, kH, ref = _margins(setup, xs, ts)
+    m = jnp.concatenate([mV / kH[:, 0], mh / kH[:, 1]])
+    soft = -(jax.nn.logsumexp(-beta * m) - jnp.log(m.size)) / beta
+    # a holdable end: flight-path error within ~0.5 ft/s of climb rate, pitch rate within
+    # ~0.3 deg/s
+    gamma_r = jnp.arcsin(ref.h_dot[-1] / ref.V[-1])
+    end = (xs[-1, 0] * (xs[-1, 2] - gamma_r) / 0.5) ** 2 + (xs[-1, 4] / 0.005) ** 2
+    return -soft + 0.01 * end
+
+
+# compiled once per process and grid: the scenario (plant, reference, ...) is an argument, so
+# that the draws of several seeds share one compilation
+_VALUE_AND_GRAD = jax.jit(jax.value_and_grad(_loss))
+
+
 def best_open_loop_start(
     setup,
     horizon: float = 2.5,
@@ -145,31 +165,27 @@ def best_open_loop_start(
     t_delta = jnp.asarray(np.linspace(0.0, horizon, max(2, round(horizon / knot_delta) + 1)))
     t_Phi = jnp.asarray(np.linspace(0.0, horizon, max(2, round(horizon / knot_Phi) + 1)))
     act = setup.actuators
-
-    def loss(z):
-        xs = _trajectory(setup, z, t_delta, t_Phi, dt, n)
-        mV, mh, kH, ref = _margins(setup, xs, ts)
-        m = jnp.concatenate([mV / kH[:, 0], mh / kH[:, 1]])
-        soft = -(jax.nn.logsumexp(-beta * m) - jnp.log(m.size)) / beta
-        # a holdable end: flight-path error within ~0.5 ft/s of climb rate, pitch rate
-        # within ~0.3 deg/s
-        gamma_r = jnp.arcsin(ref.h_dot[-1] / ref.V[-1])
-        end = (xs[-1, 0] * (xs[-1, 2] - gamma_r) / 0.5) ** 2 + (xs[-1, 4] / 0.005) ** 2
-        return -soft + 0.01 * end
-
-    value_and_grad = jax.jit(jax.value_and_grad(loss))
     # the positions [Phi, delta_e] held before t = 0 (the initial trim's), as commands
     u0 = np.asarray(setup.u_held0)
     z0 = np.concatenate([np.full(t_delta.shape[0], u0[1]), np.full(t_Phi.shape[0], u0[0])])
-    bounds = ([(-float(act.delta_max), float(act.delta_max))] * t_delta.shape[0]
-              + [(float(act.Phi_min), float(act.Phi_max))] * t_Phi.shape[0])  # fmt: skip
+    # bounds: the command limits, a hair inside, so that the chain's own limiter never sits
+    # exactly at a knot (where the gradient of its clip is halved and the line search of
+    # L-BFGS-B fails: seed 2 of the paper scenario ended there, not kept, instead of kept by
+    # 0.38 ft)
+    shrink = lambda lo, hi: (lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
+    bounds = ([shrink(-float(act.delta_max), float(act.delta_max))] * t_delta.shape[0]
+              + [shrink(float(act.Phi_min), float(act.Phi_max))] * t_Phi.shape[0])  # fmt: skip
 
-    def fun(z):
-        v, g = value_and_grad(jnp.asarray(z))
+    def fun(z, b):
+        v, g = _VALUE_AND_GRAD(jnp.asarray(z), setup, t_delta, t_Phi, ts, dt, b)
         return float(v), np.asarray(g, dtype=float)
 
-    res = minimize(fun, z0, jac=True, method="L-BFGS-B", bounds=bounds,
-                   options={"maxiter": maxiter})  # fmt: skip
+    # continuation in the sharpness: a blunt minimum first (every time and both states pull),
+    # then the sharp one from there
+    res = None
+    for b in (beta / 8.0, beta / 2.0, beta):
+        res = minimize(lambda z, b=b: fun(z, b), z0 if res is None else res.x, jac=True,
+                       method="L-BFGS-B", bounds=bounds, options={"maxiter": maxiter})  # fmt: skip
     z = jnp.asarray(res.x)
     xs = _trajectory(setup, z, t_delta, t_Phi, dt, n)
     mV, mh, _, _ = _margins(setup, xs, ts)

@@ -303,11 +303,8 @@ class PFCC(AbstractController):
             raise ControllerError(f"c_u must exceed 1/2 (got {c_u})")
         rho = 2 * c_x / (2 * c_x - 1)  # rho_x = 2c_x / (2c_x - 1) (below (15)); = 6 for 0.6
         rho_u = 2 * c_u / (2 * c_u - 1)  # rho_u likewise from c_u
-        limits = (
-            jnp.array([_limit_pair(prm, k) for k in LIMIT_KEYS]).T
-            if prm["virtual_limits"]
-            else jnp.full((2, 3), jnp.inf)
-        )
+        pairs = [_limit_pair(prm, k) for k in LIMIT_KEYS]  # checked even when unused
+        limits = jnp.array(pairs).T if prm["virtual_limits"] else jnp.full((2, 3), jnp.inf)
         om = prm["observer_omega"]
         if not (isinstance(om, int | float) or len(om) == 5) or not min(np.atleast_1d(om)) > 0:
             raise ControllerError(
