@@ -107,6 +107,18 @@ ControllerOption = Annotated[
     str | None,
     typer.Option(help="built-in name or path/to/file.py:Class; default: the scenario's"),
 ]
+SeedsOption = Annotated[
+    str | None,
+    typer.Option(help="seeds (uncertainty draws), comma-separated; default: the scenario's"),
+]
+
+
+def _seed_list(sc, seeds: str | None) -> list[int]:
+    """The seeds of ``--seeds`` (default: the scenario's own), or a one-line error."""
+    try:
+        return [sc.seed] if seeds is None else [int(v) for v in seeds.split(",")]
+    except ValueError:
+        fail(f"--seeds: expected integers separated by commas (got {seeds!r})")
 
 
 def _load(path: str, overrides):
@@ -274,12 +286,7 @@ def bounds(
 @app.command()
 def authority(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
-    seeds: Annotated[
-        str | None,
-        typer.Option(
-            help="seeds (uncertainty draws), comma-separated; default: the scenario's"
-        ),  # fmt: skip
-    ] = None,
+    seeds: SeedsOption = None,
     step: Annotated[float, typer.Option(help="time grid [s]")] = 1.0,
     overrides: Overrides = None,
 ) -> None:
@@ -291,10 +298,7 @@ def authority(
     if not step > 0.0:
         fail(f"--step: must be positive (got {step})")
     sc = _load(scenario, overrides)
-    try:
-        seed_list = [sc.seed] if seeds is None else [int(v) for v in seeds.split(",")]
-    except ValueError:
-        fail(f"--seeds: expected integers separated by commas (got {seeds!r})")
+    seed_list = _seed_list(sc, seeds)
     typer.echo(
         f"{scenario}: quasi-steady flight along the reference (docs/robustness.md); vehicle "
         f"{sc.vehicle}: flexible-mode and canard data ASSUMED (docs/vehicle.md)"
@@ -333,12 +337,7 @@ def authority(
 @app.command("start-margin")
 def start_margin(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
-    seeds: Annotated[
-        str | None,
-        typer.Option(
-            help="seeds (uncertainty draws), comma-separated; default: the scenario's"
-        ),  # fmt: skip
-    ] = None,
+    seeds: SeedsOption = None,
     horizon: Annotated[float, typer.Option(help="optimised start [s]")] = 2.5,
     overrides: Overrides = None,
 ) -> None:
@@ -352,10 +351,7 @@ def start_margin(
     sc = _load(scenario, overrides)
     if not 0.0 < horizon <= sc.duration:
         fail(f"--horizon: must lie in (0, duration = {sc.duration:g}] s (got {horizon})")
-    try:
-        seed_list = [sc.seed] if seeds is None else [int(v) for v in seeds.split(",")]
-    except ValueError:
-        fail(f"--seeds: expected integers separated by commas (got {seeds!r})")
+    seed_list = _seed_list(sc, seeds)
     typer.echo(
         f"{scenario}: best open-loop start (docs/robustness.md); vehicle {sc.vehicle}: "
         f"flexible-mode and canard data ASSUMED (docs/vehicle.md)"
