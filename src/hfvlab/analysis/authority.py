@@ -48,21 +48,24 @@ from hfvlab.scenarios.build import (
 )
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import VehicleParams, get_vehicle
-from hfvlab.vehicle.trim import steady_residual
+from hfvlab.vehicle.trim import steady_residual, steady_state
 
 # the vehicle is an argument, not closed over: one compilation serves every perturbed plant
 _RESIDUAL = jax.jit(steady_residual)
 _JACOBIAN = jax.jit(jax.jacfwd(steady_residual))
 
 
-@jax.jit
 def _pitch_accelerations(z, V, h, gamma, Q, delta_e_lo, delta_e_hi, p: VehicleParams):
     """Q_dot [rad/s^2] of eq. (1) at the quasi-steady flight z = [alpha, Phi, delta_e, eta_1,
     eta_2] (as :func:`hfvlab.vehicle.trim.steady_residual`), with delta_e replaced by
     ``delta_e_lo`` and by ``delta_e_hi``: (2,)."""
-    x = jnp.stack([V, h, gamma, z[0], Q, z[3], 0.0, z[4], 0.0])
+    x = steady_state(z, V, h, gamma, Q)
     q_dot = lambda de: rhs(0.0, x, ganged_inputs(p, z[1], de), p)[4]
     return jnp.stack([q_dot(delta_e_lo), q_dot(delta_e_hi)])
+
+
+# every time of a grid at once, after the solves (one call instead of one per time)
+_PITCH_ALL = jax.jit(jax.vmap(_pitch_accelerations, in_axes=(0, 0, 0, 0, 0, 0, 0, None)))
 
 
 def _ranges(act: ActuatorConfig, sigma, nu):
@@ -158,7 +161,7 @@ def authority_along_reference(
     z = np.array([math.radians(3.0), 0.4, math.radians(11.0), 0.0, 0.0]) if guess is None \
         else np.asarray(guess, dtype=float)  # fmt: skip
     ref, dist, ranges = _time_signals(prefilter, act, faults, sinusoid, times)
-    rows = []
+    rows, points = [], []
     for k, t in enumerate(times):
         V, V_dot = float(ref.V[k]), float(ref.V_dot[k])
         h_dot, h_ddot = float(ref.h_dot[k]), float(ref.h_ddot[k])
@@ -178,11 +181,12 @@ def authority_along_reference(
         if ok:
             z = sol.x
         need = sol.x[:3] if ok else np.full(3, np.nan)
-        pitch = (np.asarray(_pitch_accelerations(sol.x, V, args[1], gamma, gamma_dot,
-                                                 ranges[k][2], ranges[k][3], plant))
-                 if ok else np.full(2, np.nan))  # fmt: skip
-        rows.append((t, *need, *ranges[k], *pitch))
-    a = np.array(rows)
+        rows.append((t, *need, *ranges[k]))
+        points.append((sol.x if ok else z, V, args[1], gamma, gamma_dot, ok))
+    z_all, V_all, h_all, g_all, Q_all, ok_all = (np.array(v) for v in zip(*points, strict=True))
+    pitch = _PITCH_ALL(z_all, V_all, h_all, g_all, Q_all, ranges[:, 2], ranges[:, 3], plant)
+    pitch = np.where(ok_all[:, None], np.asarray(pitch), np.nan)
+    a = np.concatenate([np.array(rows), pitch], axis=1)
     return Authority(*(a[:, k] for k in range(10)))
 
 

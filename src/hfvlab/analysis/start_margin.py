@@ -39,6 +39,7 @@ from hfvlab.actuators.chain import positions_from_factors
 from hfvlab.actuators.faults import fault_factors
 from hfvlab.reference.envelopes import envelope_at
 from hfvlab.reference.prefilter import reference_at
+from hfvlab.sim.rk4 import rk4_step
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 
 
@@ -100,32 +101,36 @@ def _trajectory(setup, z, t_delta, t_Phi, dt, n):
         return rhs(t, x, _plant_inputs(setup, z, t, t_delta, t_Phi), setup.plant)
 
     def step(x, k):
-        t = k * dt
-        k1 = f(t, x)
-        k2 = f(t + dt / 2, x + dt / 2 * k1)
-        k3 = f(t + dt / 2, x + dt / 2 * k2)
-        k4 = f(t + dt, x + dt * k3)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, k * dt, x, dt)
         return x, x
 
     _, xs = jax.lax.scan(step, setup.x0, jnp.arange(n))
     return jnp.concatenate([setup.x0[None], xs])
 
 
-def _margins(setup, xs, ts):
-    """min(z + k_L, k_H - z) of V and h (n + 1,) each, and k_H of both (n + 1, 2)."""
+def _signals(setup, ts):
+    """The reference and the envelopes at every time of the grid (they do not depend on the
+    schedule: evaluated once, not at every step of the optimiser)."""
     ref = jax.vmap(lambda t: reference_at(setup.prefilter, t))(ts)
     env = jax.vmap(lambda t: envelope_at(setup.envelopes, t))(ts)
+    return ref, env
+
+
+_SIGNALS = jax.jit(_signals)
+
+
+def _margins(xs, ref, env):
+    """min(z + k_L, k_H - z) of V and h (n + 1,) each, and k_H of both (n + 1, 2)."""
     zV, zh = xs[:, 0] - ref.V, xs[:, 1] - ref.h
     mV = jnp.minimum(zV + env.k_L[:, 0], env.k_H[:, 0] - zV)
     mh = jnp.minimum(zh + env.k_L[:, 1], env.k_H[:, 1] - zh)
-    return mV, mh, env.k_H[:, :2], ref
+    return mV, mh, env.k_H[:, :2]
 
 
-def _loss(z, setup, t_delta, t_Phi, ts, dt, beta):
+def _loss(z, setup, t_delta, t_Phi, ref, env, dt, beta):
     """The objective of :func:`best_open_loop_start` for the knot vector z."""
-    xs = _trajectory(setup, z, t_delta, t_Phi, dt, ts.shape[0] - 1)
-    mV, mh, kH, ref = _margins(setup, xs, ts)
+    xs = _trajectory(setup, z, t_delta, t_Phi, dt, ref.V.shape[0] - 1)
+    mV, mh, kH = _margins(xs, ref, env)
     m = jnp.concatenate([mV / kH[:, 0], mh / kH[:, 1]])
     soft = -(jax.nn.logsumexp(-beta * m) - jnp.log(m.size)) / beta
     # a holdable end: flight-path error within ~0.5 ft/s of climb rate, pitch rate within
@@ -162,6 +167,7 @@ def best_open_loop_start(
         raise ValueError(f"horizon ({horizon}) and dt ({dt}) must be positive, horizon >= 2 dt")
     n = int(round(horizon / dt))
     ts = jnp.arange(n + 1) * dt
+    ref, env = _SIGNALS(setup, ts)
     t_delta = jnp.asarray(np.linspace(0.0, horizon, max(2, round(horizon / knot_delta) + 1)))
     t_Phi = jnp.asarray(np.linspace(0.0, horizon, max(2, round(horizon / knot_Phi) + 1)))
     act = setup.actuators
@@ -171,13 +177,13 @@ def best_open_loop_start(
     # bounds: the command limits, a hair inside, so that the chain's own limiter never sits
     # exactly at a knot (where the gradient of its clip is halved and the line search of
     # L-BFGS-B fails: seed 2 of the paper scenario ended there, not kept, instead of kept by
-    # 0.38 ft)
+    # 0.37 ft)
     shrink = lambda lo, hi: (lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     bounds = ([shrink(-float(act.delta_max), float(act.delta_max))] * t_delta.shape[0]
               + [shrink(float(act.Phi_min), float(act.Phi_max))] * t_Phi.shape[0])  # fmt: skip
 
     def fun(z, b):
-        v, g = _VALUE_AND_GRAD(jnp.asarray(z), setup, t_delta, t_Phi, ts, dt, b)
+        v, g = _VALUE_AND_GRAD(jnp.asarray(z), setup, t_delta, t_Phi, ref, env, dt, b)
         return float(v), np.asarray(g, dtype=float)
 
     # continuation in the sharpness: a blunt minimum first (every time and both states pull),
@@ -188,7 +194,7 @@ def best_open_loop_start(
                        method="L-BFGS-B", bounds=bounds, options={"maxiter": maxiter})  # fmt: skip
     z = jnp.asarray(res.x)
     xs = _trajectory(setup, z, t_delta, t_Phi, dt, n)
-    mV, mh, _, _ = _margins(setup, xs, ts)
+    mV, mh, _ = _margins(xs, ref, env)
     d, P = jax.vmap(lambda t: _commands(z, t, t_delta, t_Phi))(ts)
     nd = t_delta.shape[0]
     return StartMargin(

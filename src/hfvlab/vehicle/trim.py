@@ -72,13 +72,18 @@ def check_operating_region(V: float, h: float) -> None:
         raise TrimError(f"h = {h} ft is outside the operating region [{lo}, {hi}] ft (§2.1)")
 
 
+def steady_state(z, V, h, gamma, Q):
+    """The plant state (9,) of quasi-steady flight z = [alpha, Phi, delta_e, eta_1, eta_2] at
+    (V, h, gamma, Q), with eta_dot = 0."""
+    return jnp.stack([V, h, gamma, z[0], Q, z[3], 0.0, z[4], 0.0])
+
+
 def steady_residual(z, V, h, gamma, Q, V_dot, gamma_dot, p: VehicleParams):
     """Residuals of quasi-steady flight for z = [alpha, Phi, delta_e, eta_1, eta_2] at
     (V, h, gamma, Q), eta_dot = 0: V_dot - ``V_dot``, V (gamma_dot - ``gamma_dot``), Q_dot
     and eta_ddot. Level trim is the case gamma = Q = V_dot = gamma_dot = 0."""
-    alpha, Phi, delta_e, eta = z[0], z[1], z[2], z[3:5]
-    x = jnp.stack([V, h, gamma, alpha, Q, eta[0], 0.0, eta[1], 0.0])
-    xd = rhs(0.0, x, ganged_inputs(p, Phi, delta_e), p)
+    x = steady_state(z, V, h, gamma, Q)
+    xd = rhs(0.0, x, ganged_inputs(p, z[1], z[2]), p)
     # scale so that every residual is O(1) near trim
     return jnp.stack([xd[0] - V_dot, V * (xd[2] - gamma_dot), xd[4] * 10.0, xd[6], xd[8]])
 
