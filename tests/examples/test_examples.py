@@ -11,6 +11,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from hfvlab.analysis.metrics import maca, rmse
+from hfvlab.analysis.study import CONTROLLERS
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -28,19 +31,51 @@ def trapezoid_abs(t, z):
 
 
 def test_reproduce_paper(tmp_path):
-    run_example("reproduce_paper.py", "--duration", "0.5", "--out", str(tmp_path))
+    """The paper study through the example (2 s): every file, and tables that agree with the
+    runs they summarise, recomputed here from the written .nc files. One run of the study
+    serves both the example and the study's own checks: compiling its seven runs is most of
+    the test's time."""
+    run_example("reproduce_paper.py", "--duration", "2.0", "--out", str(tmp_path))
+    for f in ("fig3_disturbances_faults.png", "fig4_tracking.png", "fig5_indices.png"):
+        assert (tmp_path / f).stat().st_size > 10_000, f
+    for f in ("table3.csv", "table4.csv", "table3.md", "table4.md", "table3_quiet.csv"):
+        assert (tmp_path / f).stat().st_size > 0, f
     rows = {r["controller"]: r for r in csv.DictReader((tmp_path / "table3_quiet.csv").open())}
     assert list(rows) == ["pfcc", "cicc", "ciuc"]
-    for c in rows:  # every quiet run flies the half second: IAE over the whole record
+    for c in rows:  # every quiet run flies the 2 s: IAE over the whole record
         ds = xr.open_dataset(tmp_path / "runs" / "quiet" / f"{c}.nc")
         assert ds.attrs["status"] == "ok"
         assert float(rows[c]["iae_V"]) == pytest.approx(
             trapezoid_abs(ds["t"].values, ds["z_V"].values), rel=1e-12
         )
+        ds.close()
+    t3 = list(csv.DictReader((tmp_path / "table3.csv").open()))
+    t4 = list(csv.DictReader((tmp_path / "table4.csv").open()))
+    assert [r["controller"] for r in t3] == list(CONTROLLERS) == [r["controller"] for r in t4]
+    assert list(t3[0]) == ["controller", "iae_V", "rmse_V", "iae_h", "rmse_h"]
+    assert list(t4[0]) == ["controller", "maca_Phi", "maca_delta_e", "maca_Phi_dot",
+                           "maca_delta_e_dot"]  # fmt: skip
+    for r3, r4 in zip(t3, t4, strict=True):
+        ds = xr.open_dataset(tmp_path / "runs" / "paper" / f"{r3['controller']}.nc")
+        t = ds["t"].values
+        te = min(ds.attrs.get("envelope_time", math.inf), ds.attrs.get("diverged_time", math.inf))
+        k = t < te
+        k[0] = True
+        # a run whose first event comes within two log steps has no metrics (nan), as in
+        # hfvlab.campaign.rows.metrics (CICC and CIUC here, at 0.007-0.008 s)
+        want = (lambda f, *a: float(f(*a))) if k.sum() > 2 else (lambda f, *a: math.nan)
+        same = lambda a, b: (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-12)
+        assert same(float(r3["iae_V"]), want(trapezoid_abs, t[k], ds["z_V"].values[k]))
+        assert same(float(r3["rmse_h"]), want(rmse, t[k], ds["z_h"].values[k]))
+        # delta_e in degrees, as the paper's Table 4
+        assert same(float(r4["maca_delta_e"]),
+                    want(maca, t[k], np.degrees(ds["delta_e"].values[k])))  # fmt: skip
+        ds.close()
+    # at least one controller flies long enough for its metrics to be checked above
+    assert any(r["iae_V"] != "nan" for r in t3)
     report = (tmp_path / "report.md").read_text()
     assert "ASSUMED" in report  # the assumed vehicle data are said in every report
-    for f in ("fig3_disturbances_faults.png", "fig4_tracking.png", "fig5_indices.png"):
-        assert (tmp_path / f).stat().st_size > 10_000
+    assert "Table 3" in report
 
 
 def test_fault_injection(tmp_path):
