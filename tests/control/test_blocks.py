@@ -143,3 +143,37 @@ def test_fixed_time_filter_settles_within_bound_and_levels_off():
     assert np.all(inc_lin[-5:] > 4.0)
     # fixed-time: the last decades add less than a quarter of that
     assert np.all(inc_ft[-3:] < 1.0) and inc_ft[-1] < inc_ft[-4]
+
+
+def test_braked_pitch_rate_stops_at_the_attack_angle_command():
+    """A nose-up attack-angle rate w stops after w^2 / (2 a) at a constant nose-down pitch
+    acceleration a: the limited rate, integrated here by hand (alpha_ddot = -a from it), must
+    come to rest at alpha_d exactly, and a command under the limit passes unchanged."""
+    from hfvlab.control.pitch_braking import braked_pitch_rate
+
+    a_dn, a_up, f_a = 0.15, 1.0, -0.002  # rad/s^2, rad/s^2, rad/s (f_alpha = -gamma_dot)
+    alpha, alpha_d = 0.065, 0.080  # rad: 0.86 deg of room
+    Q = float(braked_pitch_rate(1.0, f_a, alpha_d, 0.0, alpha, a_dn, a_up, 0.0))
+    w = Q + f_a  # the attack-angle rate it asks for
+    # stopping distance of the uniformly decelerated motion, by the trapezoidal rule on
+    # w(t) = w - a t up to t = w / a (exact for a linear w(t))
+    t = np.linspace(0.0, w / a_dn, 11)
+    assert alpha + np.trapezoid(w - a_dn * t, t) == pytest.approx(alpha_d, rel=1e-12)
+    # under the limit: unchanged; a rate away from alpha_d: cut to none (alpha_dot = 0)
+    assert float(braked_pitch_rate(0.5 * Q, f_a, alpha_d, 0.0, alpha, a_dn, a_up, 0.0)) == (
+        pytest.approx(0.5 * Q, rel=1e-15)
+    )
+    away = float(braked_pitch_rate(-0.3, f_a, alpha_d, 0.0, alpha, a_dn, a_up, 0.0))
+    assert away == pytest.approx(-f_a, abs=1e-14)  # sqrt(1e-30) of the guard
+    # the mirror image above alpha_d, with the nose-up acceleration
+    Q2 = float(braked_pitch_rate(-1.0, f_a, alpha, 0.0, alpha_d, a_dn, a_up, 0.0))
+    assert (Q2 + f_a) ** 2 / (2 * a_up) == pytest.approx(alpha_d - alpha, rel=1e-12)
+    # at alpha_d, no nose-up excess at all; a moving alpha_d is followed up to target_rate
+    assert float(braked_pitch_rate(1.0, f_a, alpha, 0.0, alpha, a_dn, a_up, 0.0)) == (
+        pytest.approx(-f_a, abs=1e-14)
+    )
+    v = float(braked_pitch_rate(1.0, f_a, alpha, 0.05, alpha, a_dn, a_up, 0.01)) + f_a
+    assert v == pytest.approx(0.01, abs=1e-14)
+    # the derivative stays finite where the limit's square root starts (jax.grad of a run)
+    g = jax.grad(lambda al: braked_pitch_rate(1.0, f_a, alpha, 0.0, al, a_dn, a_up, 0.0))
+    assert np.isfinite(float(g(alpha)))

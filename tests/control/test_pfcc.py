@@ -79,6 +79,34 @@ def test_working_form_flies_through_the_paper_fault():
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 
 
+def test_pitch_braking_flies_the_start_under_the_uncertainty():
+    """The full paper scenario (seed 0's uncertainty): the working form leaves the Q envelope
+    at 0.257 s, its pitch rate overshooting to 8.6 deg/s that the weak nose-down elevator
+    cannot take back (docs/pfcc-diagnosis.md §3-4). With pitch_braking (defaults: 0.15 and
+    1.0 rad/s^2) the first 1.5 s keep every envelope (measured: the first event at 4.76 s),
+    and the logged filter input never asks for more nose-up attack-angle rate than the
+    braking curve allows."""
+    import jax
+
+    from hfvlab.vehicle.decomposition import alpha_regressors
+
+    b = build(load_scenario(PAPER, ["duration=1.5", "gains.pfcc.pitch_braking=true"]))
+    recs, st = simulate(b.controller, b.config, b.setup)
+    assert status_of(st)["status"] == "ok"
+    _inside_every_envelope(recs)
+    # the curve, recomputed from the logged states: alpha_dot = Q_in + f_alpha + d_alpha
+    x, c = np.asarray(recs["x"]), np.asarray(recs["c"])
+    Q_in = np.asarray(recs["diag"]["Q_cmd"])
+    nom = b.context.nominal
+    f_of = lambda xi: (lambda r: r.zeta @ r.f)(alpha_regressors(nom, xi))
+    f_a = np.asarray(jax.vmap(f_of)(x)) + c[:, 24]  # d_hat_alpha of the observer
+    room = c[:, 2] - x[:, 3]  # alpha_d - alpha
+    v_d = np.clip(c[:, 3], -np.radians(0.5), np.radians(0.5))
+    cap = v_d + np.sqrt(2 * 0.15 * np.maximum(room, 0.0))
+    assert np.all(Q_in + f_a <= cap + 1e-9)
+    assert np.any(Q_in + f_a > cap - 1e-4)  # the curve is reached: it acts
+
+
 def test_bounds_command(tmp_path):
     r = CliRunner().invoke(app, ["bounds", str(PAPER), "--set", 'gains.pfcc.form="printed"'])
     assert r.exit_code == 0, r.output
@@ -213,6 +241,20 @@ def test_bad_drag_weight_refused():
         with pytest.raises(ScenarioError, match=msg):
             build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.partial_drag_feedforward=true",
                                         bad]))  # fmt: skip
+
+
+@pytest.mark.parametrize("bad,msg", [
+    ("gains.pfcc.braking_accel=[0.15]", "braking_accel must be"),
+    ("gains.pfcc.braking_accel=[0.0, 1.0]", "braking_accel must be"),
+    ("gains.pfcc.braking_accel=0.15", "braking_accel must be"),
+    ("gains.pfcc.braking_target_rate_deg_s=-1.0", "braking_target_rate_deg_s must be"),
+])  # fmt: skip
+def test_bad_braking_refused(bad, msg):
+    from hfvlab.scenarios.load import ScenarioError
+
+    # refused whether pitch_braking is on or not, as the virtual limits
+    with pytest.raises(ScenarioError, match=msg):
+        build(load_scenario(PAPER, ["duration=0.1", bad]))
 
 
 def _start_output(overrides):

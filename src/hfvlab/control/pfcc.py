@@ -56,6 +56,11 @@ Two forms, chosen with the parameter ``form``:
     positions were then those of another stage); with the smoothed relay it changes nothing
     measurable (quiet scenario: the same IAE to four digits; disturbed: 17.840 s against
     17.842 s), so the working form leaves it out (docs/pfcc-diagnosis.md).
+    ``pitch_braking`` (control/pitch_braking.py) limits the pitch-rate command given to the Q
+    filter to an attack-angle rate that the elevator can stop within the room to alpha_d,
+    with the nose-down and nose-up accelerations ``braking_accel``; the compensator chi_Q
+    absorbs the cut. On this vehicle the elevator pitches the nose down 4-12 times more
+    weakly than up, and an unlimited pitch loop overshoots the start under the uncertainty.
 
 Controller state (31): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
 Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi],
@@ -80,6 +85,7 @@ from hfvlab.control.base import AbstractController, ControllerError, ControlOutp
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
 from hfvlab.control.lumped_observer import drift_at_commands, model_at, observer_derivatives
+from hfvlab.control.pitch_braking import braked_pitch_rate
 from hfvlab.control.signed_power import sg, signed_powers
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 from hfvlab.vehicle.decomposition import (
@@ -141,7 +147,12 @@ SWITCHES = (
 )
 #: Further changes available as options, off in both forms (docs/pfcc-diagnosis.md gives what
 #: each does on the paper scenario).
-OPTIONAL_SWITCHES = ("virtual_limits", "zero_delay_feedback", "partial_drag_feedforward")
+OPTIONAL_SWITCHES = (
+    "virtual_limits",
+    "zero_delay_feedback",
+    "partial_drag_feedforward",
+    "pitch_braking",
+)
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
@@ -173,6 +184,12 @@ WORKING_OPTIONS = dict(
     limit_gamma_deg=3.0,  # gamma_cmd about 0 [deg]
     limit_alpha_deg=3.0,  # alpha_cmd about alpha_trim [deg]
     limit_Q_deg_s=5.0,  # Q_cmd about 0 [deg/s]
+    # pitch_braking (control/pitch_braking.py): the nose-down and nose-up pitch accelerations
+    # counted on for braking [rad/s^2] (`hfvlab authority` gives what the elevator has: about
+    # 0.2-0.3 nose down and 1.3 nose up at the start on seed 0's plant, 0.11 nose down after
+    # the fault) and the largest rate of alpha_d the limit follows [deg/s]
+    braking_accel=[0.15, 1.0],
+    braking_target_rate_deg_s=0.5,
 )
 
 
@@ -240,6 +257,8 @@ class PFCCParams:
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
     drag_w: float  # elevator_drag_weight
     de_trim: float  # delta_e* of the initial trim [rad]
+    brake: jnp.ndarray  # (2,) pitch_braking's [nose down, nose up] accelerations [rad/s^2]
+    brake_rate: float  # pitch_braking's largest rate of alpha_d followed [rad/s]
     # lumped-disturbance observer on: a static field (part of the compiled structure), so
     # that a run with it off (the printed form) costs nothing for it
     observer: bool = field(metadata=dict(static=True))
@@ -250,6 +269,8 @@ class PFCCParams:
     zd_passes: int = field(default=1, metadata=dict(static=True))
     # order of the observer: 2 (d_hat), or 3 (d_hat and its rate; less lag at the same poles)
     obs_order: int = field(default=2, metadata=dict(static=True))
+    # pitch_braking on (static: off, nothing of it is compiled)
+    braking: bool = field(default=False, metadata=dict(static=True))
 
 
 class PFCC(AbstractController):
@@ -322,6 +343,13 @@ class PFCC(AbstractController):
             # its fixed-point passes evaluate f_V at the positions of the commands themselves
             raise ControllerError("partial_drag_feedforward and zero_delay_feedback exclude "
                                   "each other")  # fmt: skip
+        brake, brake_rate = prm["braking_accel"], prm["braking_target_rate_deg_s"]
+        if not (isinstance(brake, list | tuple) and len(brake) == 2
+                and all(isinstance(a, int | float) and a > 0 for a in brake)):  # fmt: skip
+            raise ControllerError(f"braking_accel must be [nose down, nose up], two positive "
+                                  f"numbers [rad/s^2] (got {brake!r})")  # fmt: skip
+        if not (isinstance(brake_rate, int | float) and brake_rate >= 0):
+            raise ControllerError(f"braking_target_rate_deg_s must be >= 0 (got {brake_rate!r})")
         V0 = float(ctx.x0[0])
         cp = PFCCParams(
             nominal=p,
@@ -343,6 +371,9 @@ class PFCC(AbstractController):
             alpha_trim=float(ctx.trim0.alpha),
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
             drag_w=w_drag, de_trim=float(ctx.trim0.inputs[1]),
+            brake=jnp.asarray(brake, dtype=float),
+            brake_rate=math.radians(brake_rate),
+            braking=bool(prm["pitch_braking"]),
             observer=bool(prm["disturbance_observer"]),
             obs_omega=jnp.broadcast_to(jnp.asarray(prm["observer_omega"], dtype=float), (5,)),
             obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
@@ -445,6 +476,14 @@ class PFCC(AbstractController):
         Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_dot + phi[3] * _dot(ra.zeta, ra.f)
                + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
         Q_cmd = law(Q_c, phi[3] * ga, Z[3])
+        # pitch_braking: the command filter gets a pitch rate whose attack-angle rate the
+        # elevator can stop within the room to alpha_d; the gap (9) keeps the unlimited Q_cmd,
+        # so the compensator chi_Q absorbs the cut, as for virtual_limits
+        Q_in = Q_cmd
+        if cp.braking:
+            f_a = _dot(ra.zeta, ra.f) + (cp.obs_mask[3] * dhat[3] if cp.observer else 0.0)
+            Q_in = braked_pitch_rate(Q_cmd, f_a, ad, ad_dot, alpha, cp.brake[0], cp.brake[1],
+                                     cp.brake_rate)  # fmt: skip
         # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
         u_Q = (fb(4) + phi[4] * fQ - phi[4] * Qd_dot
                + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
@@ -487,7 +526,7 @@ class PFCC(AbstractController):
         # limits act about 0 for gamma and Q and about the trim for alpha
         lim = cp.limits
         centre = jnp.stack([0.0, cp.alpha_trim, 0.0])
-        cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_cmd])
+        cmd = jnp.stack([gamma_cmd, alpha_cmd, Q_in])
         x_in = centre + jnp.clip(cmd - centre, -lim[0], lim[1])
         f_filters = fixed_time_filter(jnp.stack([c[0:6:2], c[1:6:2]]), x_in, cp.filt)
         # state layout [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d, Q_d_dot]
@@ -516,7 +555,7 @@ class PFCC(AbstractController):
         diag = {
             "gamma_cmd": gamma_cmd,
             "alpha_cmd": alpha_cmd,
-            "Q_cmd": Q_cmd,
+            "Q_cmd": Q_in,  # after pitch_braking: the filter starts at its input (init)
             "Z_V": Z[0],
             "Z_h": Z[1],
             "Z_gamma": Z[2],
