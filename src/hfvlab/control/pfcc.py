@@ -473,7 +473,8 @@ class PFCC(AbstractController):
                    + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
         alpha_cmd = law(alpha_c, phi[2] * gg, Z[2])
         # alpha -> Q_cmd
-        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_dot + phi[3] * _dot(ra.zeta, ra.f)
+        fa = _dot(ra.zeta, ra.f)  # zeta_alpha^T f_alpha [rad/s]
+        Q_c = (fb(3) + phi[3] * comp(2) - phi[3] * ad_dot + phi[3] * fa
                + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
         Q_cmd = law(Q_c, phi[3] * ga, Z[3])
         # pitch_braking: the command filter gets a pitch rate whose attack-angle rate the
@@ -481,7 +482,7 @@ class PFCC(AbstractController):
         # so the compensator chi_Q absorbs the cut, as for virtual_limits
         Q_in = Q_cmd
         if cp.braking:
-            f_a = _dot(ra.zeta, ra.f) + (cp.obs_mask[3] * dhat[3] if cp.observer else 0.0)
+            f_a = fa + (cp.obs_mask[3] * dhat[3] if cp.observer else 0.0)
             Q_in = braked_pitch_rate(Q_cmd, f_a, ad, ad_dot, alpha, cp.brake[0], cp.brake[1],
                                      cp.brake_rate)  # fmt: skip
         # Q -> elevator command delta_i,cmd (the paper's "delta_c" of (13))
