@@ -86,8 +86,10 @@ def test_killed_campaign_resumes_to_the_uninterrupted_table(tmp_path):
     args = ["montecarlo", "scenarios/paper.toml", "--runs", "8", "--batch", "2",
             "--controllers", "lqr", "--scheduler", "inline", "--set", "duration=20.0"]  # fmt: skip
     full, cut = tmp_path / "full", tmp_path / "cut"
-    p = _cli(args + ["--out", str(full)])
-    assert p.wait(timeout=600) == 0, p.stdout.read().decode()
+    # the uninterrupted reference in this process: the CLI's defaults (seed 0) and arguments
+    # (a process less to start and compile in; the CLI path is the one killed and resumed)
+    sc = load_scenario("scenarios/paper.toml", ["duration=20.0"])
+    run_campaign(full, sc, CampaignSpec(runs=8, controllers=("lqr",), seed=0, batch=2), INLINE)
 
     p = _cli(args + ["--out", str(cut)])
     csv_path = cut / "runs.csv"
@@ -126,7 +128,9 @@ def test_campaign_through_a_dask_scheduler_and_two_workers(tmp_path):
                 [dask, "worker", addr, "--nthreads", "1", "--no-dashboard"],
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))  # fmt: skip
         sc = short("duration=0.5")
-        spec = CampaignSpec(runs=4, controllers=("lqr", "pfcc"), seed=9, batch=2)
+        # LQR only: the distributed path is the same for every controller, and each worker
+        # process compiles what it runs (PFCC's kernel would cost each of them ~15 s more)
+        spec = CampaignSpec(runs=6, controllers=("lqr",), seed=9, batch=2)
         from dask.distributed import Client
 
         with Client(addr, timeout="60s") as c:
@@ -136,7 +140,7 @@ def test_campaign_through_a_dask_scheduler_and_two_workers(tmp_path):
         local = run_campaign(tmp_path / "inline", sc, spec, scheduler=INLINE)
         assert (tmp_path / "dist" / "runs.csv").read_text() == (
             tmp_path / "inline" / "runs.csv").read_text()  # fmt: skip
-        assert len(dist) == len(local) == 8
+        assert len(dist) == len(local) == 6
     finally:
         for p in procs[::-1]:
             p.terminate()

@@ -133,15 +133,18 @@ def trim(p: VehicleParams, V: float, h: float, *, check_region: bool = True) -> 
     return TrimResult(V, h, alpha, Phi, delta_e, np.asarray(sol.x[3:5], dtype=float), res)
 
 
-def linearize(p: VehicleParams, tr: TrimResult):
-    """A = df/dx (9x9) and B = df/du (9x2, u = [Phi, delta_e], canard ganged) at a trim,
-    from ``jax.jacfwd`` of eq. (1)."""
-    x0 = jnp.asarray(tr.state)
-    u0 = jnp.asarray(tr.inputs)
-
+@jax.jit
+def _jacobians(p: VehicleParams, x0, u0):
+    # compiled once per process: op by op, the two jacfwd took 0.7 s per call, most of the
+    # time an LQR campaign spent building its runs
     def f(x, u):
         return rhs(0.0, x, ganged_inputs(p, u[0], u[1]), p)
 
-    A = jax.jacfwd(f, argnums=0)(x0, u0)
-    B = jax.jacfwd(f, argnums=1)(x0, u0)
+    return jax.jacfwd(f, argnums=0)(x0, u0), jax.jacfwd(f, argnums=1)(x0, u0)
+
+
+def linearize(p: VehicleParams, tr: TrimResult):
+    """A = df/dx (9x9) and B = df/du (9x2, u = [Phi, delta_e], canard ganged) at a trim,
+    from ``jax.jacfwd`` of eq. (1)."""
+    A, B = _jacobians(p, jnp.asarray(tr.state), jnp.asarray(tr.inputs))
     return np.asarray(A), np.asarray(B)
