@@ -20,11 +20,12 @@ def test_stored_gains_are_the_written_procedure():
     want = fair_gains(PFCC().resolve_params(sc.params_for("pfcc")))
     for name in ("cicc", "ciuc"):
         assert sc.params_for(name) == want
-    # by hand from WORKING_GAINS: k_Q = kappa_Q2 l1 nu^(q-1) = 22 * 6/5 * 0.54^(-0.4)
-    # = 26.4 * 1.279506 = 33.7790; the Q filter at speed 80: a1 = (1 + 1) 80 = 160,
-    # a2 = (0.25 + 0.25) 80^2 = 3200
-    assert want["k_Q"] == pytest.approx(33.7790, rel=1e-5)
-    assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((160.0, 3200.0))
+    # by hand from WORKING_GAINS: k_Q = kappa_Q2 l1 nu^(q-1) = 55.95 * 6/5 * 0.4792^(-0.4)
+    # = 67.14 * 1.342127 = 90.1104; the Q filter at speed 188.6: a1 = (1 + 1) 188.6 = 377.2,
+    # a2 = (0.25 + 0.25) 188.6^2 = 17784.98; the observer bandwidths per channel, as PFCC's
+    assert want["k_Q"] == pytest.approx(90.1104, rel=1e-5)
+    assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((377.2, 17784.98))
+    assert want["observer_omega"] == [1.652, 2.901, 12.68, 1.387, 1.99]
 
 
 def test_cicc_barrier_factor_is_the_gradient_of_the_log_blf():
@@ -96,6 +97,9 @@ def test_ciuc_tracks_on_the_quiet_scenario():
     z = np.asarray(recs["z"])
     t = np.asarray(recs["t"])
     late = t > 15.0
-    # bound: the steady lower side of both envelopes, k_L(inf) = 0.5 ft/s and 0.5 ft, and
-    # the errors shrink from their initial -1 ft/s, -1 ft
-    assert np.abs(z[late, 0]).max() < 0.5 and np.abs(z[late, 1]).max() < 0.5
+    # bounds: V within the steady lower side of its envelope, k_L(inf) = 0.5 ft/s; h within
+    # what the design's error dynamics s_h_dot = -k_h s_h leave of the initial -1 ft by
+    # t = 15 s, exp(-15 k_h) ft (k_h = 0.0318 1/s of the stored gains: 0.62 ft)
+    k_h = sc.params_for("ciuc")["k_h"]
+    assert np.abs(z[late, 0]).max() < 0.5
+    assert np.abs(z[late, 1]).max() < np.exp(-15.0 * k_h)

@@ -57,10 +57,11 @@ def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
     every envelope kept, and V, h track."""
     t, z = _working_form_run(["duration=20"] + QUIET)
     late = t > 10.0
-    # measured with the working form: |z_V| <= 2.4e-5 ft/s after 10 s, and |z_h| falling from
-    # 0.46 ft at 10 s to 0.086 ft at 20 s (a slow altitude loop: kappa_h2 = 0.022); the
-    # envelope of s_h at 10 s is (-1.17, 0.19) ft
-    assert np.max(np.abs(z[late, 0])) < 0.01
+    # bound for V: the steady upper side of its envelope, k_{V,H}(inf) = 0.1 ft/s (§5), reached
+    # by 10 s (measured with the working form: |z_V| <= 0.045 ft/s after 10 s, and |z_h|
+    # falling from 0.63 ft at 10 s to 0.15 ft at 20 s: a slow altitude loop, kappa_h2 = 0.0197;
+    # the envelope of s_h at 10 s is (-1.17, 0.19) ft)
+    assert np.max(np.abs(z[late, 0])) < 0.1
     assert np.max(np.abs(z[late, 1])) < 1.0
     assert abs(z[-1, 1]) < 0.8 * abs(z[np.argmax(late), 1])
 
@@ -73,27 +74,33 @@ def test_working_form_flies_through_the_paper_fault():
     t, z = _working_form_run(["duration=15", "faults.elevator1.t_begin=5",
                               "faults.Phi.t_begin=5"] + QUIET)  # fmt: skip
     after = t > 7.0
-    # measured: after the fault |z_V| <= 0.091 ft/s (the V envelope is (-0.95, 0.22) ft/s
-    # at 15 s) and |z_h| falls from 0.44 ft at 7 s to 0.075 ft at 15 s
+    # measured: after the fault |z_V| <= 0.062 ft/s (the V envelope is (-0.95, 0.22) ft/s
+    # at 15 s) and |z_h| falls from 0.66 ft at 7 s to 0.097 ft at 15 s
     assert np.max(np.abs(z[after, 0])) < 0.2
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 
 
 def test_pitch_braking_flies_the_start_under_the_uncertainty():
-    """The full paper scenario (seed 0's uncertainty): the working form leaves the Q envelope
-    at 0.257 s, its pitch rate overshooting to 8.6 deg/s that the weak nose-down elevator
-    cannot take back (docs/pfcc-diagnosis.md §3-4). With pitch_braking (defaults: 0.15 and
-    1.0 rad/s^2) the first 1.5 s keep every envelope (measured: the first event at 4.76 s),
-    and the logged filter input never asks for more nose-up attack-angle rate than the
-    braking curve allows."""
+    """The full paper scenario (seed 0's uncertainty): with pitch_braking off the working
+    form leaves the Q envelope within a few hundredths of a second, its pitch rate
+    overshooting where the weak nose-down elevator cannot take it back (docs/pfcc-diagnosis.md
+    §3-4). With it (the working form) the first 1.5 s keep every envelope (measured: the
+    first event at 17.4 s), and the logged filter input never asks for more nose-up
+    attack-angle rate than the braking curve allows."""
     import jax
 
     from hfvlab.vehicle.decomposition import alpha_regressors
 
-    b = build(load_scenario(PAPER, ["duration=1.5", "gains.pfcc.pitch_braking=true"]))
+    off = build(load_scenario(PAPER, ["duration=1.5", "gains.pfcc.pitch_braking=false"]))
+    _, st = simulate(off.controller, off.config, off.setup)
+    assert status_of(st)["status"] == "left_envelope"  # measured: Q at 0.017 s
+    b = build(load_scenario(PAPER, ["duration=1.5"]))
     recs, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "ok"
     _inside_every_envelope(recs)
+    a_down, rate = float(b.setup.cparams.brake[0]), float(b.setup.cparams.brake_rate)
+    # the working form's options, in the units of the scenario: rad/s^2 and deg/s
+    assert (a_down, rate) == pytest.approx((0.06558, np.radians(0.00984)), rel=1e-12)
     # the curve, recomputed from the logged states: alpha_dot = Q_in + f_alpha + d_alpha
     x, c = np.asarray(recs["x"]), np.asarray(recs["c"])
     Q_in = np.asarray(recs["diag"]["Q_cmd"])
@@ -101,8 +108,8 @@ def test_pitch_braking_flies_the_start_under_the_uncertainty():
     f_of = lambda xi: (lambda r: r.zeta @ r.f)(alpha_regressors(nom, xi))
     f_a = np.asarray(jax.vmap(f_of)(x)) + c[:, 24]  # d_hat_alpha of the observer
     room = c[:, 2] - x[:, 3]  # alpha_d - alpha
-    v_d = np.clip(c[:, 3], -np.radians(0.5), np.radians(0.5))
-    cap = v_d + np.sqrt(2 * 0.15 * np.maximum(room, 0.0))
+    v_d = np.clip(c[:, 3], -rate, rate)
+    cap = v_d + np.sqrt(2 * a_down * np.maximum(room, 0.0))
     assert np.all(Q_in + f_a <= cap + 1e-9)
     assert np.any(Q_in + f_a > cap - 1e-4)  # the curve is reached: it acts
 
@@ -170,7 +177,7 @@ def test_ablation_table(tmp_path):
 def test_observer_bandwidth_one_or_per_channel():
     """observer_omega: one value for every channel, or five (V, h, gamma, alpha, Q); any other
     length, a non-positive value, or an observer order other than 2 and 3 is refused."""
-    sc = load_scenario(PAPER, ["duration=0.1"])
+    sc = load_scenario(PAPER, ["duration=0.1", "gains.pfcc.observer_omega=5"])
     one = build(sc).setup.cparams.obs_omega
     five = build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.observer_omega=[5,5,5,5,5]"]))
     np.testing.assert_array_equal(one, five.setup.cparams.obs_omega)
@@ -215,7 +222,7 @@ def test_partial_drag_feedforward_leaves_that_share_of_the_drag_out_of_Phi():
     from hfvlab.vehicle.decomposition import velocity_regressors
 
     de = 0.3  # rad, measured; the trim is ~0.2 rad
-    base, b = _thrust_command([], de)
+    base, b = _thrust_command(["gains.pfcc.partial_drag_feedforward=false"], de)
     # the switch on with w = 1 is the law of (4) to the bit
     same, _ = _thrust_command(["gains.pfcc.partial_drag_feedforward=true",
                                "gains.pfcc.elevator_drag_weight=1.0"], de)  # fmt: skip

@@ -62,7 +62,7 @@ def test_reproduce_paper(tmp_path):
         k = t < te
         k[0] = True
         # a run whose first event comes within two log steps has no metrics (nan), as in
-        # hfvlab.campaign.rows.metrics (CICC and CIUC here, at 0.007-0.008 s)
+        # hfvlab.campaign.rows.metrics (CICC and CIUC here, at 0.002 s)
         want = (lambda f, *a: float(f(*a))) if k.sum() > 2 else (lambda f, *a: math.nan)
         same = lambda a, b: (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-12)
         assert same(float(r3["iae_V"]), want(trapezoid_abs, t[k], ds["z_V"].values[k]))

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from hfvlab._small import small_dot as _dot
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
@@ -81,7 +82,8 @@ def fair_gains(pfcc: dict) -> dict:
         out[f"a2_{f}"] = float((pfcc["tau2"] + pfcc["iota2"]) * w**2)
         out[f"c_{f}"] = float(pfcc[f"c1_{f}"])
     out["disturbance_observer"] = bool(pfcc["disturbance_observer"])
-    out["observer_omega"] = float(pfcc["observer_omega"])
+    om = pfcc["observer_omega"]  # one bandwidth, or one per channel (V, h, gamma, alpha, Q)
+    out["observer_omega"] = float(om) if isinstance(om, int | float) else [float(w) for w in om]
     return out
 
 
@@ -102,7 +104,7 @@ class ConventionalParams:
     w_h: float
     zeta_sum: float
     observer: bool = field(metadata=dict(static=True))  # static: off costs nothing
-    obs_omega: float = 5.0
+    obs_omega: jnp.ndarray = 5.0  # (5,) observer bandwidths [rad/s], order V, h, gamma, alpha, Q
     gamma_a: jnp.ndarray = None  # (5,) adaptation rates of CIUC [1/s^2]; zeros for CICC
     sigma_a: float = 0.0  # leakage of the adaptive estimates [1/s]
     side: jnp.ndarray = None  # (5,) CICC: 1.0 where the symmetric bound is k_H, 0.0 where k_L
@@ -144,8 +146,12 @@ class ConventionalBackstepping(AbstractController):
         for f in FILTERS:
             if not (prm[f"a1_{f}"] > 0 and prm[f"a2_{f}"] > 0):
                 raise ControllerError(f"a1_{f}, a2_{f} must be positive (a Hurwitz filter)")
-        if not prm["observer_omega"] > 0:
-            raise ControllerError(f"observer_omega must be positive (got {prm['observer_omega']})")
+        om = prm["observer_omega"]
+        if not (isinstance(om, int | float) or len(om) == 5) or not min(np.atleast_1d(om)) > 0:
+            raise ControllerError(
+                f"observer_omega must be positive, one value or 5 (V, h, gamma, alpha, Q) "
+                f"(got {om})"
+            )
         k = jnp.array([prm[f"k_{x}"] for x in CHANNELS])
         if self.adaptive:
             a = prm["adaptation"]
@@ -166,7 +172,8 @@ class ConventionalBackstepping(AbstractController):
             c=arr("c"), w_h=1.0 / float(ctx.x0[0]) ** 2,
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
             observer=bool(prm["disturbance_observer"]),
-            obs_omega=float(prm["observer_omega"]), gamma_a=gamma_a, sigma_a=sigma_a,
+            obs_omega=jnp.broadcast_to(jnp.asarray(om, dtype=float), (5,)),
+            gamma_a=gamma_a, sigma_a=sigma_a,
             side=self.bound_sides(ctx),
         )  # fmt: skip
         x0 = jnp.asarray(ctx.x0)

@@ -13,8 +13,10 @@ Two forms, chosen with the parameter ``form``:
     evidence for each, and states plainly how far the working form gets: on this model it
     keeps every envelope over the whole paper scenario with its faults but without the
     aerodynamic uncertainty and disturbances; with the disturbances of §5 it leaves an
-    envelope after 17.8 s, with the ±30 % uncertainty within the first second. It does NOT yet
-    keep every envelope over the whole paper scenario.
+    envelope after 54 s (noise seed 0 at dt = 0.5 ms; 116 s at 1 ms: its long runs are not
+    resolved in dt), and with the ±30 % uncertainty of seed 0 as well (the full paper
+    scenario) after 17.4 s. It does NOT yet keep every envelope over the whole paper
+    scenario.
 
     - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
       form is zero at Z = 0, so the trim inputs could only come from standing errors; the
@@ -40,15 +42,22 @@ Two forms, chosen with the parameter ``form``:
       depend on dt (disturbed scenario: 48.3, 18.5, 7.6 s at dt = 1, 0.5, 0.25 ms; smoothed:
       6.54, 6.55 s at 1, 0.25 ms). eps_chi = 0.01 gives chi a slope l / eps_chi = 50 1/s,
       resolved at dt = 1 ms (50 dt = 0.05).
-    - gains (``WORKING_GAINS``): the loops reordered into a bandwidth hierarchy (Q fastest,
-      h slowest), the command filters made faster than the loops they feed, and their powers
-      near-linear (p1 = 1.02, q1 = 0.98: §5's 1.1, 0.9 drive a 6.4-Hz limit cycle).
+    - ``pitch_braking`` (control/pitch_braking.py): the pitch-rate command given to the Q
+      filter is limited to an attack-angle rate that the elevator can stop within the room
+      to alpha_d, with the nose-down and nose-up accelerations ``braking_accel``; the
+      compensator chi_Q absorbs the cut. On this vehicle the elevator pitches the nose down
+      4-12 times more weakly than up, and an unlimited pitch loop overshoots the start under
+      the uncertainty (full paper scenario: Q leaves at 0.26 s).
+    - ``partial_drag_feedforward``: f_V at delta_e* + w (delta_e - delta_e*), w =
+      ``elevator_drag_weight``: a share 1 - w of the elevator drag's variation is left to
+      the velocity observer instead of being fed through Phi at once, which breaks part of
+      the path delta_e -> drag -> Phi -> thrust moment -> delta_e.
+    - gains (``WORKING_GAINS``): a local random search around a bandwidth hierarchy (Q
+      fastest, h slowest), the command filters faster than the loops they feed, their
+      powers near-linear (p1 = 1.02, q1 = 0.98: §5's 1.1, 0.9 drive a 6.4-Hz limit cycle),
+      scored on runs of the full, disturbed and quiet paper scenarios.
 
-    Options off in both forms: ``virtual_limits`` (magnitude limits before the filters),
-    ``partial_drag_feedforward`` (f_V at delta_e* + w (delta_e - delta_e*), w =
-    ``elevator_drag_weight``: a share 1 - w of the elevator drag's variation is left to the
-    velocity observer instead of being fed through Phi at once, which breaks part of the path
-    delta_e -> drag -> Phi -> thrust moment -> delta_e) and
+    Options off in both forms: ``virtual_limits`` (magnitude limits before the filters) and
     ``zero_delay_feedback`` (f_V needs delta_e and f_Q needs Phi, which the same laws
     command; ``zero_delay_passes`` fixed-point passes through the actuators replace the
     positions measured one integration step earlier). The latter was a change of the
@@ -56,11 +65,6 @@ Two forms, chosen with the parameter ``form``:
     positions were then those of another stage); with the smoothed relay it changes nothing
     measurable (quiet scenario: the same IAE to four digits; disturbed: 17.840 s against
     17.842 s), so the working form leaves it out (docs/pfcc-diagnosis.md).
-    ``pitch_braking`` (control/pitch_braking.py) limits the pitch-rate command given to the Q
-    filter to an attack-angle rate that the elevator can stop within the room to alpha_d,
-    with the nose-down and nose-up accelerations ``braking_accel``; the compensator chi_Q
-    absorbs the cut. On this vehicle the elevator pitches the nose down 4-12 times more
-    weakly than up, and an unlimited pitch loop overshoots the start under the uncertainty.
 
 Controller state (31): command filters [gamma_d, gamma_d_dot, alpha_d, alpha_d_dot, Q_d,
 Q_d_dot], compensators [chi_gamma, chi_alpha, chi_Q], fault estimates [xi_delta, xi_Phi],
@@ -144,27 +148,33 @@ SWITCHES = (
     "normalized_adaptation",
     "disturbance_observer",
     "smooth_compensator",
+    "pitch_braking",
+    "partial_drag_feedforward",
 )
 #: Further changes available as options, off in both forms (docs/pfcc-diagnosis.md gives what
 #: each does on the paper scenario).
 OPTIONAL_SWITCHES = (
     "virtual_limits",
     "zero_delay_feedback",
-    "partial_drag_feedforward",
-    "pitch_braking",
 )
 
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
-    # from local random searches around a bandwidth hierarchy (docs/pfcc-diagnosis.md §2),
-    # rounded: a pitch-rate loop of ~26 rad/s (kappa_Q2 l1 nu^(q-1)), an attack-angle loop
-    # of ~5 rad/s, a flight-path loop of ~4 rad/s and a slow altitude loop; the alpha and Q
-    # filters 80 times faster than §5's
-    kappa_V1=0.1, kappa_V2=3.0, kappa_h1=0.2, kappa_h2=0.022,
-    kappa_gamma1=0.09, kappa_gamma2=2.7, kappa_alpha1=0.8, kappa_alpha2=3.5,
-    kappa_Q1=1.9, kappa_Q2=22.0, sigma_x=32.0, eps=0.32, nu=0.54,
-    filter_speed_gamma=2.3, filter_speed_alpha=80.0, filter_speed_Q=80.0,
+    # from local random searches (docs/pfcc-diagnosis.md §2-3), to four digits: first around
+    # a bandwidth hierarchy (a pitch-rate loop of ~34 rad/s, attack-angle ~5, flight-path ~4,
+    # a slow altitude loop), then with pitch_braking and partial_drag_feedforward on, scored
+    # on 30- to 120-s runs of the full paper scenario (uncertainty seeds 0, 2-7), the quiet
+    # one with the fault at 5 s and the disturbed one (noise seeds 0-3)
+    kappa_V1=0.1308, kappa_V2=12.81, kappa_h1=0.2123, kappa_h2=0.01972,
+    kappa_gamma1=0.02761, kappa_gamma2=3.256, kappa_alpha1=2.982, kappa_alpha2=1.472,
+    kappa_Q1=0.894, kappa_Q2=55.95, sigma_x=32.0, eps=0.1627, nu=0.4792,
+    filter_speed_gamma=1.378, filter_speed_alpha=300.0, filter_speed_Q=188.6,
     c1_gamma=1.55, c1_alpha=1.18, c1_Q=1.07,
+    # one observer bandwidth per channel (V, h, gamma, alpha, Q) [rad/s]: the flight-path
+    # channel's fast, to cancel Delta_gamma of (17) before it reaches the altitude
+    observer_omega=[1.652, 2.901, 12.68, 1.387, 1.99],
+    cross_weight=1.499,
+    elevator_drag_weight=0.06355,
     # near-linear powers of the filters (8), still inside p1 in (1, 1 + eps_p), q1 in
     # (1 - eps_q, 1): with §5's p1 = 1.1, q1 = 0.9 at 80 times §5's speed the filters drive
     # the pitch loop into a 6.4-Hz limit cycle (delta_e 15-20 deg peak to peak on the quiet
@@ -187,9 +197,10 @@ WORKING_OPTIONS = dict(
     # pitch_braking (control/pitch_braking.py): the nose-down and nose-up pitch accelerations
     # counted on for braking [rad/s^2] (`hfvlab authority` gives what the elevator has: about
     # 0.2-0.3 nose down and 1.3 nose up at the start on seed 0's plant, 0.11 nose down after
-    # the fault) and the largest rate of alpha_d the limit follows [deg/s]
-    braking_accel=[0.15, 1.0],
-    braking_target_rate_deg_s=0.5,
+    # the fault; the search chose a cautious nose-down value) and the largest rate of
+    # alpha_d the limit follows [deg/s]
+    braking_accel=[0.06558, 5.585],
+    braking_target_rate_deg_s=0.00984,
 )
 
 
@@ -342,7 +353,8 @@ class PFCC(AbstractController):
         elif prm["zero_delay_feedback"]:
             # its fixed-point passes evaluate f_V at the positions of the commands themselves
             raise ControllerError("partial_drag_feedforward and zero_delay_feedback exclude "
-                                  "each other")  # fmt: skip
+                                  "each other (zero_delay_feedback needs "
+                                  "partial_drag_feedforward=false)")  # fmt: skip
         brake, brake_rate = prm["braking_accel"], prm["braking_target_rate_deg_s"]
         if not (isinstance(brake, list | tuple) and len(brake) == 2
                 and all(isinstance(a, int | float) and a > 0 for a in brake)):  # fmt: skip
