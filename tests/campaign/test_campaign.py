@@ -51,13 +51,15 @@ def test_64_run_campaign_equals_the_runs_one_at_a_time(tmp_path):
 def test_stopping_a_batch_at_its_events_leaves_the_rows_unchanged(tmp_path):
     """montecarlo.stop_at_event (the default) ends a batch once each run in it has had its
     first event; the rows use metrics up to that event, so they equal those of runs flown
-    to the end (here PFCC leaves an envelope within about a second on every draw)."""
-    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=1, batch=2)
+    to the end. Master seed 5: PFCC leaves an envelope within a second on runs 0, 1 and 3, so
+    the first batch ends early and the second flies on with run 2 (measured)."""
+    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=5, batch=2)
     rows = {}
     for stop in (True, False):
         sc = short("duration=3.0", f"montecarlo.stop_at_event={str(stop).lower()}")
         rows[stop] = run_campaign(tmp_path / str(stop), sc, spec, scheduler=INLINE)
-    assert any(r["status"] != "ok" for r in rows[True])  # the early end is exercised
+    # the early end is exercised: both runs of the first batch leave
+    assert all(r["status"] != "ok" for r in rows[True][:2])
     for a, c in zip(rows[True], rows[False], strict=True):
         assert (a["status"], a["event_state"]) == (c["status"], c["event_state"])
         for m in (*METRIC_COLUMNS, "event_time"):

@@ -47,7 +47,7 @@ Two forms, chosen with the parameter ``form``:
       to alpha_d, with the nose-down and nose-up accelerations ``braking_accel``; the
       compensator chi_Q absorbs the cut. On this vehicle the elevator pitches the nose down
       4-12 times more weakly than up, and an unlimited pitch loop overshoots the start under
-      the uncertainty (full paper scenario: Q leaves at 0.26 s).
+      the uncertainty (full paper scenario with the switch off: Q leaves at 0.017 s).
     - ``partial_drag_feedforward``: f_V at delta_e* + w (delta_e - delta_e*), w =
       ``elevator_drag_weight``: a share 1 - w of the elevator drag's variation is left to
       the velocity observer instead of being fed through Phi at once, which breaks part of
