@@ -41,13 +41,17 @@ from dataclasses import dataclass, field
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from hfvlab._small import small_dot as _dot
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
-from hfvlab.control.lumped_observer import drift_at_commands, model_at, observer_derivatives
+from hfvlab.control.lumped_observer import (
+    drift_at_commands,
+    model_at,
+    observer_bandwidths,
+    observer_derivatives,
+)
 from hfvlab.vehicle.decomposition import (
     alpha_regressors,
     gamma_regressors,
@@ -146,12 +150,7 @@ class ConventionalBackstepping(AbstractController):
         for f in FILTERS:
             if not (prm[f"a1_{f}"] > 0 and prm[f"a2_{f}"] > 0):
                 raise ControllerError(f"a1_{f}, a2_{f} must be positive (a Hurwitz filter)")
-        om = prm["observer_omega"]
-        if not (isinstance(om, int | float) or len(om) == 5) or not min(np.atleast_1d(om)) > 0:
-            raise ControllerError(
-                f"observer_omega must be positive, one value or 5 (V, h, gamma, alpha, Q) "
-                f"(got {om})"
-            )
+        obs_omega = observer_bandwidths(prm["observer_omega"])
         k = jnp.array([prm[f"k_{x}"] for x in CHANNELS])
         if self.adaptive:
             a = prm["adaptation"]
@@ -172,7 +171,7 @@ class ConventionalBackstepping(AbstractController):
             c=arr("c"), w_h=1.0 / float(ctx.x0[0]) ** 2,
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
             observer=bool(prm["disturbance_observer"]),
-            obs_omega=jnp.broadcast_to(jnp.asarray(om, dtype=float), (5,)),
+            obs_omega=obs_omega,
             gamma_a=gamma_a, sigma_a=sigma_a,
             side=self.bound_sides(ctx),
         )  # fmt: skip

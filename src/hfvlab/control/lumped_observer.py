@@ -12,8 +12,10 @@ l2 = omega^2): d_hat follows a constant d_x with the dynamics omega^2 / (s + ome
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 
 from hfvlab._small import small_dot as _dot
+from hfvlab.control.base import ControllerError
 from hfvlab.vehicle.decomposition import (
     alpha_regressors,
     gamma_regressors,
@@ -70,3 +72,13 @@ def observer_derivatives(on: bool, x5, xhat, dhat, omega, model_args, ddhat=None
     if not on:
         return (jnp.zeros(5),) * n
     return observer_rhs(x5, xhat, dhat, channel_model(*model_args), omega, ddhat)
+
+
+def observer_bandwidths(omega):
+    """The (5,) observer bandwidths [rad/s], order V, h, gamma, alpha, Q, from the parameter
+    ``observer_omega``: one positive value for every channel, or five."""
+    if not (isinstance(omega, int | float) or len(omega) == 5) or not min(np.atleast_1d(omega)) > 0:
+        raise ControllerError(
+            f"observer_omega must be positive, one value or 5 (V, h, gamma, alpha, Q) (got {omega})"
+        )
+    return jnp.broadcast_to(jnp.asarray(omega, dtype=float), (5,))

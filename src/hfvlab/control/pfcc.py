@@ -81,14 +81,18 @@ from dataclasses import dataclass, field
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from hfvlab._small import small_dot as _dot
 from hfvlab.control.asymmetric_blf import asymmetric_blf
 from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
-from hfvlab.control.lumped_observer import drift_at_commands, model_at, observer_derivatives
+from hfvlab.control.lumped_observer import (
+    drift_at_commands,
+    model_at,
+    observer_bandwidths,
+    observer_derivatives,
+)
 from hfvlab.control.pitch_braking import braked_pitch_rate
 from hfvlab.control.signed_power import sg, signed_powers
 from hfvlab.control.switching_term import switching_coefficients, switching_term
@@ -337,12 +341,7 @@ class PFCC(AbstractController):
         rho_u = 2 * c_u / (2 * c_u - 1)  # rho_u likewise from c_u
         pairs = [_limit_pair(prm, k) for k in LIMIT_KEYS]  # checked even when unused
         limits = jnp.array(pairs).T if prm["virtual_limits"] else jnp.full((2, 3), jnp.inf)
-        om = prm["observer_omega"]
-        if not (isinstance(om, int | float) or len(om) == 5) or not min(np.atleast_1d(om)) > 0:
-            raise ControllerError(
-                f"observer_omega must be positive, one value or 5 (V, h, gamma, alpha, Q) "
-                f"(got {om})"
-            )
+        obs_omega = observer_bandwidths(prm["observer_omega"])
         if prm["observer_order"] not in (2, 3):
             raise ControllerError(f"observer_order must be 2 or 3 (got {prm['observer_order']})")
         w_drag = float(prm["elevator_drag_weight"])
@@ -387,7 +386,7 @@ class PFCC(AbstractController):
             brake_rate=math.radians(brake_rate),
             braking=bool(prm["pitch_braking"]),
             observer=bool(prm["disturbance_observer"]),
-            obs_omega=jnp.broadcast_to(jnp.asarray(prm["observer_omega"], dtype=float), (5,)),
+            obs_omega=obs_omega,
             obs_mask=jnp.asarray([1.0 if b else 0.0 for b in prm["observer_channels"]]),
             # no passes at all when zero_delay_feedback is off (the working form's default):
             # as a static count, a pass that would be multiplied by 0 is not compiled
