@@ -165,10 +165,12 @@ OPTIONAL_SWITCHES = (
 #: Gains of the working form that differ from §5 (each documented in docs/pfcc-diagnosis.md).
 WORKING_GAINS = dict(
     # from local random searches (docs/pfcc-diagnosis.md §2-3), to four digits: first around
-    # a bandwidth hierarchy (a pitch-rate loop of ~34 rad/s, attack-angle ~5, flight-path ~4,
-    # a slow altitude loop), then with pitch_braking and partial_drag_feedforward on, scored
-    # on 30- to 120-s runs of the full paper scenario (uncertainty seeds 0, 2-7), the quiet
-    # one with the fault at 5 s and the disturbed one (noise seeds 0-3)
+    # a bandwidth hierarchy (then a pitch-rate loop of ~34 rad/s, attack-angle ~5,
+    # flight-path ~4, a slow altitude loop), then with pitch_braking and
+    # partial_drag_feedforward on, scored on 30- to 120-s runs of the full paper scenario
+    # (uncertainty seeds 0, 2-7), the quiet one with the fault at 5 s and the disturbed one
+    # (noise seeds 0-3). The loops now (slope kappa_2 l1 nu^(q-1) = 1.61 kappa_2 at Z = 0):
+    # Q ~90 rad/s, V ~21, gamma ~5.2, alpha ~2.4, h ~0.032 1/s
     kappa_V1=0.1308, kappa_V2=12.81, kappa_h1=0.2123, kappa_h2=0.01972,
     kappa_gamma1=0.02761, kappa_gamma2=3.256, kappa_alpha1=2.982, kappa_alpha2=1.472,
     kappa_Q1=0.894, kappa_Q2=55.95, sigma_x=32.0, eps=0.1627, nu=0.4792,
