@@ -103,3 +103,21 @@ def test_ciuc_tracks_on_the_quiet_scenario():
     k_h = sc.params_for("ciuc")["k_h"]
     assert np.abs(z[late, 0]).max() < 0.5
     assert np.abs(z[late, 1]).max() < np.exp(-15.0 * k_h)
+
+
+@pytest.mark.parametrize("name", ["cicc", "ciuc"])
+def test_conventional_observer_bandwidths_are_checked_and_kept_per_channel(name):
+    """The conventional controllers read observer_omega as PFCC does (one value or five, the
+    stored per-channel values of scenarios/paper.toml kept in order), and refuse a bad one
+    with a one-line scenario error that names the gains table."""
+    from hfvlab.scenarios.load import ScenarioError
+
+    over = ["duration=0.1", f"controller={name}"]
+    got = build(load_scenario("scenarios/paper.toml", over)).setup.cparams.obs_omega
+    np.testing.assert_array_equal(got, [1.652, 2.901, 12.68, 1.387, 1.99])  # paper.toml
+    one = build(load_scenario("scenarios/paper.toml", over + [f"gains.{name}.observer_omega=3"]))
+    assert one.setup.cparams.obs_omega.shape == (5,)
+    np.testing.assert_array_equal(one.setup.cparams.obs_omega, [3.0] * 5)
+    for bad in (f"gains.{name}.observer_omega=[5,5]", f"gains.{name}.observer_omega=-1"):
+        with pytest.raises(ScenarioError, match=f"gains.{name}: observer_omega must"):
+            build(load_scenario("scenarios/paper.toml", over + [bad]))

@@ -4,7 +4,8 @@ x' = m + d(t), against the final-value theorem for its error transfer functions.
 import numpy as np
 import pytest
 
-from hfvlab.control.lumped_observer import observer_rhs
+from hfvlab.control.base import ControllerError
+from hfvlab.control.lumped_observer import observer_bandwidths, observer_rhs
 
 
 def run(order: int, omega: float, d_of_t, T: float = 8.0, dt: float = 1e-3):
@@ -43,3 +44,15 @@ def test_a_ramp_leaves_the_second_order_observer_behind_by_2a_over_omega():
     assert a * t - y2[2] == pytest.approx(2 * a / w, rel=1e-6)
     t, y3 = run(3, w, lambda t: a * t)
     assert abs(a * t - y3[2]) < 1e-7 and y3[3] == pytest.approx(a, rel=1e-7)
+
+
+def test_observer_bandwidths_one_value_or_five():
+    """observer_omega: one value is every channel's (V, h, gamma, alpha, Q), five are kept in
+    that order; another length or a value <= 0 is refused with the parameter's name."""
+    one = observer_bandwidths(2.5)
+    assert one.shape == (5,)  # broadcast, not a scalar that would broadcast later
+    np.testing.assert_array_equal(one, [2.5] * 5)
+    np.testing.assert_array_equal(observer_bandwidths([1, 2, 3, 4, 5]), [1.0, 2.0, 3.0, 4.0, 5.0])
+    for bad in ([5, 5], [1, 2, 3, 4, 0], -1.0, 0):
+        with pytest.raises(ControllerError, match="observer_omega must be positive"):
+            observer_bandwidths(bad)
