@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hfvlab.analysis.linearization import linearize_closed_loop, saturated_inputs
+from hfvlab.analysis.linearization import (
+    MAIN_OVERRIDES,
+    POSITION_PASSES,
+    linearize_closed_loop,
+    saturated_inputs,
+)
 from hfvlab.control.lqr import rigid_lq_design
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
@@ -68,3 +73,20 @@ def test_saturated_inputs_names_the_commands_at_their_limit():
     # the trim elevator of the paper's start is 11.46 deg: inside 20 deg, outside 5 deg
     assert saturated_inputs(_built("lqr")) == []
     assert saturated_inputs(_built("lqr", ["actuators.delta_max_deg=5.0"])) == ["delta1", "delta2"]
+
+
+def test_the_module_command_linearises_the_working_form_through_its_actuators():
+    # `python -m hfvlab.analysis.linearization` builds the working form with MAIN_OVERRIDES
+    # (it once asked for zero_delay_feedback, which the working form's
+    # partial_drag_feedforward refuses); the positions it reads then come from fixed-point
+    # passes through the actuators. The working form reads them (f_V at delta_e, f_Q at
+    # Phi), so the passes change the Jacobian, and without the uncertainty the loop is stable
+    # (docs/pfcc-diagnosis.md §3, "PFCC's own closed loop, linearised")
+    b = build(load_scenario("scenarios/paper.toml", MAIN_OVERRIDES + ["uncertainty.sample=false"]),
+              check_initial=False)  # fmt: skip
+    pin = ("chi_gamma", "chi_alpha", "chi_Q")
+    held = linearize_closed_loop(b, pin)
+    passed = linearize_closed_loop(b, pin, position_passes=POSITION_PASSES)
+    assert held.A.shape == passed.A.shape
+    assert not np.allclose(held.A, passed.A, rtol=1e-9, atol=0.0)
+    assert passed.modes.real.max() < 0.0

@@ -153,7 +153,9 @@ def _differences(ctrl, setup, position_passes: int = 0, method: str = "fd"):
     return _COMPILED[key]
 
 
-def linearize_closed_loop(built, pin: tuple[str, ...] = (), rel_step: float = 1e-7):
+def linearize_closed_loop(
+    built, pin: tuple[str, ...] = (), rel_step: float = 1e-7, position_passes: int = 0
+):
     """The :class:`Linearization` of a built scenario at t = 0.
 
     Args:
@@ -161,9 +163,10 @@ def linearize_closed_loop(built, pin: tuple[str, ...] = (), rel_step: float = 1e
         pin: state names held at their start value (for example PFCC's chi_gamma, chi_alpha,
             chi_Q; see the module docstring).
         rel_step: finite-difference step, relative to max(1, |z_i|).
+        position_passes: as :func:`linearize_at`.
     """
     su = built.setup
-    return linearize_at(built, 0.0, _start(su), su.u_held0, pin, rel_step)
+    return linearize_at(built, 0.0, _start(su), su.u_held0, pin, rel_step, position_passes)
 
 
 def linearize_at(
@@ -228,6 +231,20 @@ def _near_modes(ev, omega, width=0.1):
     return np.any(np.abs(np.abs(ev)[:, None] / omega[None, :] - 1.0) < width, axis=1)
 
 
+#: fixed-point passes through the actuators in :func:`main` (as ``hfvlab modes``)
+POSITION_PASSES = 8
+#: the overrides of ``scenarios/paper.toml`` that :func:`main` linearises: the reference
+#: started at the initial state, so that the loop is linearised about zero errors; linear
+#: command filters (p1 = q1 = 1) as the small-signal surrogate of (8)
+MAIN_OVERRIDES = [
+    "reference.V0=7699.0",
+    "reference.h0=84999.0",
+    "disturbances.sinusoid.enabled=false",
+    "gains.pfcc.p1=1.0",
+    "gains.pfcc.q1=1.0",
+]
+
+
 def main() -> None:
     import math
 
@@ -235,15 +252,12 @@ def main() -> None:
     from hfvlab.scenarios.load import load_scenario
 
     pin = ("chi_gamma", "chi_alpha", "chi_Q")
-    # the reference starts at the initial state, so that the loop is linearised about zero
-    # errors; linear command filters (p1 = q1 = 1) as the small-signal surrogate of (8); the
-    # zero-delay pass, because the engine hands the controller the positions of one step
-    # earlier, which a linearisation at one point would hold fixed (the pass gives their
-    # continuous-time limit, the positions of the commands being sent)
-    common = ["reference.V0=7699.0", "reference.h0=84999.0", "disturbances.sinusoid.enabled=false",
-              "gains.pfcc.p1=1.0", "gains.pfcc.q1=1.0",
-              "gains.pfcc.zero_delay_feedback=true"]  # fmt: skip
-    load = lambda extra: build(load_scenario("scenarios/paper.toml", common + extra),
+    # the positions the controller reads are those of its own commands (fixed-point
+    # passes), because the engine hands it the positions of one step earlier, which a
+    # linearisation at one point would hold fixed (the passes give their continuous-time
+    # limit); PFCC's own zero_delay_feedback option would do the same, but the working
+    # form's partial_drag_feedforward excludes it
+    load = lambda extra: build(load_scenario("scenarios/paper.toml", MAIN_OVERRIDES + extra),
                                check_initial=False)  # fmt: skip
     print("PFCC working form, scenarios/paper.toml linearised at t = 0 (chi of (9) pinned at 0,")
     print("linear command filters p1 = q1 = 1); vehicle flexible and canard data ASSUMED")
@@ -255,7 +269,7 @@ def main() -> None:
         env = b.setup.envelopes
         near = np.minimum(np.asarray(env.lower)[:, 2], np.asarray(env.upper)[:, 2])
         edge = {f"s_{x}": float(c) for x, c in zip(ENVELOPE_STATES, near, strict=True)}
-        lin = linearize_closed_loop(b, pin)
+        lin = linearize_closed_loop(b, pin, position_passes=POSITION_PASSES)
         ev, z = _damping(lin.modes)
         flex = _near_modes(ev, np.asarray(b.setup.plant.omega))
         print(
@@ -276,7 +290,7 @@ def main() -> None:
     print("\nwith the +-30 % uncertainty of seeds 0-9 (the nominal start, as paper.toml):")
     for seed in range(10):
         b = load([f"seed={seed}"])
-        lin = linearize_closed_loop(b, pin)
+        lin = linearize_closed_loop(b, pin, position_passes=POSITION_PASSES)
         sat = saturated_inputs(b)
         ev = lin.modes[0]
         print(
