@@ -17,6 +17,7 @@ from hfvlab.control.base import AbstractController, ControllerError
 BUILTIN = {
     "cicc": "hfvlab.control.cicc:CICC",
     "ciuc": "hfvlab.control.ciuc:CIUC",
+    "lqdob": "hfvlab.control.lqdob:LQDOB",
     "lqr": "hfvlab.control.lqr:LQR",
     "pfcc": "hfvlab.control.pfcc:PFCC",
 }
