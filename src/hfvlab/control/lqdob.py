@@ -18,7 +18,7 @@ Law, at every evaluation:
    nonlinear model m(x, u) at the measured state and actuator positions.
 2. *Aim*: V_a = V_r + o_V(t) + c_V mid_V(t), h_a likewise, where mid = (k_H - k_L)/2 is the
    middle of the asymmetric envelope (10) (c = ``centre_V``, ``centre_h``: 0 aims at the
-   reference, 1 at the middle; the altitude envelope (-0.5, +0.1) ft is 6 times wider below)
+   reference, 1 at the middle; the altitude envelope (-0.5, +0.1) ft is 5 times wider below)
    and o(t) = o(0) (1 + t/tau) e^(-t/tau) brings the initial error to the aim without a step
    (critically damped, tau = ``shaping_tau_V``, ``shaping_tau_h``).
 3. *Target*: gamma_t, alpha_t, Q_t, Phi_t, delta_e_t (5,) from one linear solve, so that the
