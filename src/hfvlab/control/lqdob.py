@@ -132,24 +132,32 @@ def shaping(o0, tau, t):
     return o0 * (1 + a) * e, -o0 * a / tau * e, o0 * (a - 1) / tau**2 * e
 
 
-def command_for_positions(actuate, u):
-    """Commands [delta1, delta2, Phi] that give the positions u = [Phi, delta_e] through the
-    actuator chain now (``Signals.actuate``), both elevators alike: the chain is affine in the
-    command between the limits (eq. (6)-(7)), so two probes give its slope and offset."""
+def actuator_probe(actuate):
+    """(Phi_1, delta_e_1, Phi slope, delta_e slope) of the actuator chain now
+    (``Signals.actuate``) at the common commands delta = 0.1, Phi = 0.3 and the slopes from a
+    second probe at 0.2, 0.6: the chain is affine in the command between the limits
+    (eq. (6)-(7)), so these give it whole. Both elevators alike."""
     P1, d1 = actuate(jnp.stack([0.1, 0.1, 0.3]))
     P2, d2 = actuate(jnp.stack([0.2, 0.2, 0.6]))
+    return P1, d1, (P2 - P1) / 0.3, (d2 - d1) / 0.1
+
+
+def command_for_positions(actuate, u, probe=None):
+    """Commands [delta1, delta2, Phi] that give the positions u = [Phi, delta_e] through the
+    actuator chain now, both elevators alike; ``probe``: :func:`actuator_probe`, if already
+    taken at this evaluation."""
+    P1, d1, sP, sd = actuator_probe(actuate) if probe is None else probe
     # a stuck surface (slope 0) cannot be inverted: the floor keeps the command finite
-    delta = 0.1 + (u[1] - d1) * 0.1 / jnp.maximum(d2 - d1, 1e-6)
-    Phi = 0.3 + (u[0] - P1) * 0.3 / jnp.maximum(P2 - P1, 1e-6)
+    delta = 0.1 + (u[1] - d1) / jnp.maximum(sd, 1e-5)
+    Phi = 0.3 + (u[0] - P1) / jnp.maximum(sP, 1e-6 / 0.3)
     return jnp.stack([delta, delta, Phi])
 
 
-def fault_share(actuate):
+def fault_share(actuate, probe=None):
     """w in [0, 1]: 0 for an elevator pair of full effectiveness, 1 from 0.8 down (the slope of
-    delta_e against the common command, read through ``Signals.actuate``)."""
-    _, d1 = actuate(jnp.stack([0.1, 0.1, 0.3]))
-    _, d2 = actuate(jnp.stack([0.2, 0.2, 0.6]))
-    return jnp.clip((1.0 - (d2 - d1) / 0.1) / 0.2, 0.0, 1.0)
+    delta_e against the common command); ``probe`` as in :func:`command_for_positions`."""
+    sd = (actuator_probe(actuate) if probe is None else probe)[3]
+    return jnp.clip((1.0 - sd) / 0.2, 0.0, 1.0)
 
 
 class LQDOB(AbstractController):
@@ -234,14 +242,16 @@ class LQDOB(AbstractController):
              + cp.B5 @ u_meas)  # fmt: skip
         y = cp.M_inv @ b
         x_t = jnp.concatenate([aim, y[:3]])
-        if sig.actuate is not None:
-            w = fault_share(sig.actuate)
+        # one probe of the actuator chain serves the fault share and the inversion
+        probe = None if sig.actuate is None else actuator_probe(sig.actuate)
+        if probe is not None:
+            w = fault_share(sig.actuate, probe)
             K = (1.0 - w) * cp.K + w * cp.K_f
         else:
             w, K = jnp.asarray(0.0), cp.K
         u = y[3:] - K @ (x[:5] - x_t)
-        if cp.invert and sig.actuate is not None:
-            cmds = command_for_positions(sig.actuate, u)
+        if cp.invert and probe is not None:
+            cmds = command_for_positions(sig.actuate, u, probe)
         else:
             cmds = jnp.stack([u[1], u[1], u[0]])
         z = jnp.stack([x[0] - r.V, x[1] - r.h, x[2] - y[0], x[3] - y[1], x[4] - y[2]])
