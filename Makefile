@@ -21,9 +21,11 @@ demo: install
 	$(BIN)/hfvlab reproduce --out results/paper
 	$(BIN)/hfvlab run scenarios/paper.toml --controller lqr --out results/paper/lqr --plot
 
+# The suite is compile-bound and XLA compiles on about one core, so it runs in one pytest
+# worker per core (at most 4; docs/decisions.md). No test collected is still exit code 5.
 test: install
 	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --maxprocesses=4
 
 lint: install
 	$(BIN)/ruff check src tests benchmarks examples
