@@ -9,8 +9,11 @@ from hfvlab.analysis.feasibility import (
     PAPER_NOISE_INTENSITY,
     altitude_feasibility,
     gauss_markov_block,
+    plant_feasibility,
     stationary_covariance,
+    transmission_zeros,
 )
+from hfvlab.disturbances.uncertainty import apply_uncertainty
 from hfvlab.vehicle import get_vehicle, linearize, trim
 
 
@@ -49,3 +52,53 @@ def test_flexible_plant_with_decoupled_modes_gives_the_rigid_result():
         for k in ("std_h_ft", "std_alpha_deg", "std_delta_e_deg", "std_Phi"):
             assert b[k] == pytest.approx(a[k], rel=1e-9)
         assert b["least_damping"] == pytest.approx(0.02, rel=1e-9)
+
+
+def test_transmission_zeros_are_the_numerator_roots():
+    # G(s) = (s - 3) / ((s + 1)(s + 2)) in controllable canonical form: its one zero is the
+    # root of the numerator, +3; a diagonal two-input system has the zeros of both channels
+    A = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    B = np.array([[0.0], [1.0]])
+    C = np.array([[-3.0, 1.0]])
+    np.testing.assert_allclose(transmission_zeros(A, B, C), [3.0], rtol=1e-10)
+    # second channel (s + 5) / (s + 4): A = -4, B = 1, C = 1, D = 0 would have no finite
+    # zero, so write it strictly proper as (s + 5) / ((s + 4)(s + 6))
+    A2 = np.array([[0.0, 1.0], [-24.0, -10.0]])
+    C2 = np.array([[5.0, 1.0]])
+    Ab = np.block([[A, np.zeros((2, 2))], [np.zeros((2, 2)), A2]])
+    Bb = np.block([[B, np.zeros((2, 1))], [np.zeros((2, 1)), B]])
+    Cb = np.block([[C, np.zeros((1, 2))], [np.zeros((1, 2)), C2]])
+    np.testing.assert_allclose(transmission_zeros(Ab, Bb, Cb).real, [-5.0, 3.0], rtol=1e-10)
+    with pytest.raises(ValueError, match="square"):
+        transmission_zeros(Ab, Bb, Cb[:1])
+
+
+def test_a_residual_elevator_lift_puts_a_right_half_plane_zero_in_the_altitude_response():
+    # the nominally ganged canard cancels the elevator's lift only on the nominal vehicle.
+    # With C_L^de 25 % high the elevator's own lift acts against the lift its pitching
+    # produces (a positive, nose-down deflection lifts the vehicle at first): the altitude
+    # response is non-minimum phase, a zero in the right half plane. 25 % low, the residual
+    # lift acts with the pitching (no such zero), and with the linkage recalibrated on the
+    # plant (k_ec = -C_L^de / C_L^dc) there is no residual and no zero, as on the nominal
+    # vehicle
+    nom = get_vehicle("parker2007")
+    high = apply_uncertainty(nom, {"CL_de": 0.25})
+    low = apply_uncertainty(nom, {"CL_de": -0.25})
+    recal = high.replace(k_ec=-high.CL_de / high.CL_dc)
+    zeros = lambda p: plant_feasibility(nom, p, 7699.0, 84999.0, 0.001, False)[1]
+    z_high = zeros(high)["delta_e->h"]
+    assert z_high.size == 1 and z_high[0].real > 1.0
+    for p in (low, recal, nom):
+        assert zeros(p)["delta_e->h"].size == 0
+
+
+def test_the_nominal_plant_gives_the_nominal_feedback_result():
+    # closed around the nominal vehicle itself, plant_feasibility is altitude_feasibility
+    # with the whole linearisation at the same trim (an independent call path)
+    nom = get_vehicle("parker2007")
+    A9, B9 = linearize(nom, trim(nom, 7699.0, 84999.0, check_region=False))
+    for known, hm in ((True, 0.01), (False, 0.001)):
+        r, _ = plant_feasibility(nom, nom, 7699.0, 84999.0, hm, known)
+        ref = altitude_feasibility(A9[:5, :5], B9[:5], hm, known, plant=(A9, B9))
+        assert r["std_h_ft"] == pytest.approx(ref["std_h_ft"], rel=1e-12)
+        assert r["std_delta_e_deg"] == pytest.approx(ref["std_delta_e_deg"], rel=1e-12)

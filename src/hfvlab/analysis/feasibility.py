@@ -13,6 +13,13 @@ Lyapunov equation: the standard deviation of h, alpha and delta_e, and the close
 ``disturbance_known``: the feedback also uses Delta_gamma and its rate (full information,
 a lower bound for any estimator); otherwise it uses V, h, gamma, alpha, Q only.
 
+The same check on the perturbed plants of the paper scenario (``plant_feasibility``): the
+feedback designed on the nominal model, as a controller must be, closed around the plant
+that a seed draws (linearised at that plant's own trim), and the plant's transmission zeros.
+Independent draws of C_L^de and C_L^dc leave an elevator lift that the nominally ganged canard
+does not cancel, and with it right-half-plane zeros that limit the bandwidth any feedback
+may use (docs/lqdob.md).
+
 Run: python -m hfvlab.analysis.feasibility
 """
 
@@ -111,6 +118,49 @@ def altitude_feasibility(A5, B5, h_max: float, disturbance_known: bool,
     }
 
 
+def transmission_zeros(A, B, C, max_abs: float = 1e6) -> np.ndarray:
+    """Finite transmission zeros of the square system (A, B, C), D = 0, sorted: the finite
+    generalised eigenvalues s of the Rosenbrock pencil [[A - sI, B], [C, 0]] (the s where it
+    loses rank). ``max_abs`` drops the numerically infinite ones."""
+    A, B, C = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (A, B, C))
+    n, m = A.shape[0], B.shape[1]
+    if C.shape[0] != m:
+        raise ValueError(f"a square system is needed ({C.shape[0]} outputs, {m} inputs)")
+    M = np.block([[A, B], [C, np.zeros((m, m))]])
+    N = np.zeros((n + m, n + m))
+    N[:n, :n] = np.eye(n)
+    z = sl.eigvals(M, N)
+    z = z[np.isfinite(z) & (np.abs(z) < max_abs)]
+    return np.sort_complex(z)
+
+
+def plant_feasibility(nominal, plant, V: float, h: float, h_max: float, disturbance_known: bool):
+    """The LQ feedback of :func:`altitude_feasibility` designed on ``nominal`` (its rigid
+    linearisation at its trim at V, h) and closed around ``plant`` (the whole linearisation
+    at the plant's own trim there, flexible modes included, not fed back). Returns its dict,
+    or None where that closed loop is unstable, and the plant's right-half-plane transmission
+    zeros faster than 0.1 rad/s of delta_e -> h (Phi held) and of [Phi, delta_e] -> [V, h]
+    (rigid part)."""
+    from hfvlab.vehicle import linearize, trim
+
+    An, Bn = linearize(nominal, trim(nominal, V, h, check_region=False))
+    Ap, Bp = linearize(plant, trim(plant, V, h, check_region=False))
+    A5, B5 = Ap[:5, :5], Bp[:5]
+    # right-half-plane zeros faster than 0.1 rad/s: the altitude-density zero near
+    # 0.002-0.004 rad/s, of the nominal model as well, limits no loop of interest here; zeros
+    # on the imaginary axis (real part under 1e-3 of the modulus, its sign rounding) neither
+    rhp = lambda z: z[(z.real > 1e-3 * np.abs(z)) & (np.abs(z) > 0.1)]
+    zeros = {
+        "delta_e->h": rhp(transmission_zeros(A5, B5[:, 1:], np.eye(5)[1:2])),
+        "[Phi,delta_e]->[V,h]": rhp(transmission_zeros(A5, B5, np.eye(5)[:2])),
+    }
+    try:
+        r = altitude_feasibility(An[:5, :5], Bn[:5], h_max, disturbance_known, plant=(Ap, Bp))
+    except ValueError:
+        r = None
+    return r, zeros
+
+
 def main() -> None:
     from hfvlab.vehicle import get_vehicle, linearize, trim
 
@@ -131,6 +181,30 @@ def main() -> None:
                   f"{r['std_alpha_deg']:>8.3f}° {r['std_delta_e_deg']:>6.3f}° "
                   f"{r['fastest_pole']:>6.1f}/s {f['std_h_ft']:>12.5f} "
                   f"{f['least_damping']:>8.3f}")  # fmt: skip
+
+    from hfvlab.scenarios.build import build
+    from hfvlab.scenarios.load import load_scenario
+
+    print("\nthe plants of scenarios/paper.toml, seeds 0-9 (+-30 % uncertainty): the feedback")
+    print("designed on the nominal model closed around each plant (its trim at V = 7699 ft/s,")
+    print("h = 84 999 ft, flexible modes in the loop): std h [ft] / std delta_e [deg], or")
+    print("'unstable'; Delta_gamma known or the states only, h_max [ft]; and the plant's")
+    print("right-half-plane zeros faster than 0.1 rad/s [rad/s]")
+    cases = ((True, 0.01), (False, 0.01), (False, 0.001))
+    print(f"{'seed':>4} " + " ".join(f"{('known' if k else 'states') + f' {hm:g}':>15}"
+                                     for k, hm in cases)
+          + "  zeros delta_e->h | [Phi, delta_e]->[V, h]")  # fmt: skip
+    for seed in range(10):
+        b = build(load_scenario("scenarios/paper.toml", [f"seed={seed}"]), check_initial=False)
+        cells, zeros = [], None
+        for known, hm in cases:
+            r, zeros = plant_feasibility(p, b.setup.plant, 7699.0, 84999.0, hm, known)
+            cells.append(f"{r['std_h_ft']:>8.4f} / {r['std_delta_e_deg']:4.2f}" if r
+                         else f"{'unstable':>15}")  # fmt: skip
+        fmt = lambda z: ", ".join(f"{v.real:.2f}" + (f"±{abs(v.imag):.2f}j" if v.imag else "")
+                                  for v in z if v.imag >= 0) or "none"  # fmt: skip
+        print(f"{seed:>4} " + " ".join(cells) + f"  {fmt(zeros['delta_e->h'])} | "
+              f"{fmt(zeros['[Phi,delta_e]->[V,h]'])}")  # fmt: skip
 
 
 if __name__ == "__main__":
