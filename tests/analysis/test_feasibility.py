@@ -85,7 +85,7 @@ def test_a_residual_elevator_lift_puts_a_right_half_plane_zero_in_the_altitude_r
     high = apply_uncertainty(nom, {"CL_de": 0.25})
     low = apply_uncertainty(nom, {"CL_de": -0.25})
     recal = high.replace(k_ec=-high.CL_de / high.CL_dc)
-    zeros = lambda p: plant_feasibility(nom, p, 7699.0, 84999.0, 0.001, False)[1]
+    zeros = lambda p: plant_feasibility(nom, p, 7699.0, 84999.0, [(False, 0.001)])[1]
     z_high = zeros(high)["delta_e->h"]
     assert z_high.size == 1 and z_high[0].real > 1.0
     for p in (low, recal, nom):
@@ -97,8 +97,9 @@ def test_the_nominal_plant_gives_the_nominal_feedback_result():
     # with the whole linearisation at the same trim (an independent call path)
     nom = get_vehicle("parker2007")
     A9, B9 = linearize(nom, trim(nom, 7699.0, 84999.0, check_region=False))
-    for known, hm in ((True, 0.01), (False, 0.001)):
-        r, _ = plant_feasibility(nom, nom, 7699.0, 84999.0, hm, known)
+    cases = ((True, 0.01), (False, 0.001))
+    results, _ = plant_feasibility(nom, nom, 7699.0, 84999.0, cases)
+    for (known, hm), r in zip(cases, results, strict=True):
         ref = altitude_feasibility(A9[:5, :5], B9[:5], hm, known, plant=(A9, B9))
         assert r["std_h_ft"] == pytest.approx(ref["std_h_ft"], rel=1e-12)
         assert r["std_delta_e_deg"] == pytest.approx(ref["std_delta_e_deg"], rel=1e-12)

@@ -134,13 +134,14 @@ def transmission_zeros(A, B, C, max_abs: float = 1e6) -> np.ndarray:
     return np.sort_complex(z)
 
 
-def plant_feasibility(nominal, plant, V: float, h: float, h_max: float, disturbance_known: bool):
+def plant_feasibility(nominal, plant, V: float, h: float, cases):
     """The LQ feedback of :func:`altitude_feasibility` designed on ``nominal`` (its rigid
     linearisation at its trim at V, h) and closed around ``plant`` (the whole linearisation
-    at the plant's own trim there, flexible modes included, not fed back). Returns its dict,
-    or None where that closed loop is unstable, and the plant's right-half-plane transmission
-    zeros faster than 0.1 rad/s of delta_e -> h (Phi held) and of [Phi, delta_e] -> [V, h]
-    (rigid part)."""
+    at the plant's own trim there, flexible modes included, not fed back), for each
+    (disturbance_known, h_max) of ``cases``; both trims and linearisations are taken once.
+    Returns the list of its dicts, None where that closed loop is unstable, and the plant's
+    right-half-plane transmission zeros faster than 0.1 rad/s of delta_e -> h (Phi held) and
+    of [Phi, delta_e] -> [V, h] (rigid part)."""
     from hfvlab.vehicle import linearize, trim
 
     An, Bn = linearize(nominal, trim(nominal, V, h, check_region=False))
@@ -154,11 +155,13 @@ def plant_feasibility(nominal, plant, V: float, h: float, h_max: float, disturba
         "delta_e->h": rhp(transmission_zeros(A5, B5[:, 1:], np.eye(5)[1:2])),
         "[Phi,delta_e]->[V,h]": rhp(transmission_zeros(A5, B5, np.eye(5)[:2])),
     }
-    try:
-        r = altitude_feasibility(An[:5, :5], Bn[:5], h_max, disturbance_known, plant=(Ap, Bp))
-    except ValueError:
-        r = None
-    return r, zeros
+    results = []
+    for known, h_max in cases:
+        try:
+            results.append(altitude_feasibility(An[:5, :5], Bn[:5], h_max, known, plant=(Ap, Bp)))
+        except ValueError:  # unstable: no stationary covariance
+            results.append(None)
+    return results, zeros
 
 
 def main() -> None:
@@ -196,11 +199,9 @@ def main() -> None:
           + "  zeros delta_e->h | [Phi, delta_e]->[V, h]")  # fmt: skip
     for seed in range(10):
         b = build(load_scenario("scenarios/paper.toml", [f"seed={seed}"]), check_initial=False)
-        cells, zeros = [], None
-        for known, hm in cases:
-            r, zeros = plant_feasibility(p, b.setup.plant, 7699.0, 84999.0, hm, known)
-            cells.append(f"{r['std_h_ft']:>8.4f} / {r['std_delta_e_deg']:4.2f}" if r
-                         else f"{'unstable':>15}")  # fmt: skip
+        results, zeros = plant_feasibility(p, b.setup.plant, 7699.0, 84999.0, cases)
+        cells = [f"{r['std_h_ft']:>8.4f} / {r['std_delta_e_deg']:4.2f}" if r
+                 else f"{'unstable':>15}" for r in results]  # fmt: skip
         fmt = lambda z: ", ".join(f"{v.real:.2f}" + (f"±{abs(v.imag):.2f}j" if v.imag else "")
                                   for v in z if v.imag >= 0) or "none"  # fmt: skip
         print(f"{seed:>4} " + " ".join(cells) + f"  {fmt(zeros['delta_e->h'])} | "
