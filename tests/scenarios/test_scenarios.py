@@ -114,3 +114,21 @@ def test_run_writes_dataset(tmp_path):
 def test_missing_file_is_one_line():
     with pytest.raises(ScenarioError, match="no such file"):
         load_scenario("does/not/exist.toml")
+
+
+def test_a_restricted_draw_keeps_each_coefficients_value():
+    # Expected values: the seed's draw of all coefficients (the same scenario unrestricted);
+    # restricting `coefficients` to a group must apply exactly that group's values of it, and
+    # a fixed sigma_i still wins over the draw.
+    from hfvlab.scenarios.build import scenario_keys, uncertainty_sigma
+
+    paper = ROOT / "scenarios" / "paper.toml"
+    full = load_scenario(paper, ["seed=3"])
+    key = scenario_keys(full)[1]
+    drawn = uncertainty_sigma(full, key)
+    assert len(drawn) == 24 and len(set(drawn.values())) == 24
+    group = ["CD_a", "CM_de", "CT_0"]  # none of them among the first coefficients drawn
+    sub = load_scenario(paper, ["seed=3", f"uncertainty.coefficients={group!r}".replace("'", '"'),
+                                "uncertainty.sigma={CM_de = 0.1}"])  # fmt: skip
+    got = uncertainty_sigma(sub, scenario_keys(sub)[1])
+    assert got == {"CD_a": drawn["CD_a"], "CM_de": 0.1, "CT_0": drawn["CT_0"]}

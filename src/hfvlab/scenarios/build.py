@@ -70,17 +70,24 @@ def envelopes(sc: Scenario) -> Envelopes:
 
 
 def uncertainty_sigma(sc: Scenario, key) -> dict:
-    """sigma_i applied to the plant: the fixed ones, plus sampled ones if ``sample``."""
+    """sigma_i applied to the plant: the fixed ones, plus sampled ones if ``sample``.
+
+    The seed draws every coefficient of ``COEFFICIENT_NAMES``, and ``coefficients`` chooses
+    which of those draws are applied: a coefficient's sigma_i does not depend on which others
+    are drawn, so that a seed's draw can be restricted to a group of coefficients (the lift
+    ones, say) to see what that group does on its own.
+    """
     sig = dict(sc.uncertainty.sigma)
     if sc.uncertainty.sample:
+        vals = np.asarray(sample_uncertainty(key, COEFFICIENT_NAMES, sc.uncertainty.bound))
+        drawn = dict(zip(COEFFICIENT_NAMES, vals, strict=True))
         names = (
-            list(COEFFICIENT_NAMES)
+            COEFFICIENT_NAMES
             if sc.uncertainty.coefficients == "all"
-            else list(sc.uncertainty.coefficients)
+            else sc.uncertainty.coefficients
         )
-        vals = np.asarray(sample_uncertainty(key, names, sc.uncertainty.bound))
-        for n, v in zip(names, vals, strict=True):
-            sig.setdefault(n, float(v))
+        for n in names:
+            sig.setdefault(n, float(drawn[n]))
     return sig
 
 

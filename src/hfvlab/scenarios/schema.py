@@ -153,7 +153,9 @@ class Uncertainty(Strict):
     sample: bool = Field(False, description="draw sigma_i ~ U(-bound, bound) from the seed")
     bound: float = Field(0.3, ge=0, le=1, description="sampling bound")
     coefficients: list[str] | Literal["all"] = Field(
-        "all", description="coefficients sampled (names of hfvlab COEFFICIENT_NAMES)"
+        "all",
+        description="coefficients sampled (names of hfvlab COEFFICIENT_NAMES); each keeps the "
+        "value it has in the seed's draw of all of them",
     )
     ganging: Literal["nominal", "plant"] = Field(
         "nominal",
@@ -247,7 +249,9 @@ class MonteCarlo(Strict):
 
     uncertainty_bound: float = Field(0.3, ge=0, le=1, description="sigma_i ~ U(-b, b)")
     coefficients: list[str] | Literal["all"] = Field(
-        "all", description="coefficients drawn (names of hfvlab COEFFICIENT_NAMES)"
+        "all",
+        description="coefficients drawn (names of hfvlab COEFFICIENT_NAMES); each keeps the "
+        "value it has in the run's draw of all of them",
     )
     noise: bool = Field(True, description="draw the disturbance noise per run (else seed 0's)")
     settle_time: float = Field(50.0, ge=0, description="largest |z| is taken after this [s]")
