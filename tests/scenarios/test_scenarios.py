@@ -1,5 +1,6 @@
 """Scenario files: validation, overrides, one-line errors, and `hfvlab run`."""
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -128,7 +129,7 @@ def test_a_restricted_draw_keeps_each_coefficients_value():
     drawn = uncertainty_sigma(full, key)
     assert len(drawn) == 24 and len(set(drawn.values())) == 24
     group = ["CD_a", "CM_de", "CT_0"]  # none of them among the first coefficients drawn
-    sub = load_scenario(paper, ["seed=3", f"uncertainty.coefficients={group!r}".replace("'", '"'),
+    sub = load_scenario(paper, ["seed=3", f"uncertainty.coefficients={json.dumps(group)}",
                                 "uncertainty.sigma={CM_de = 0.1}"])  # fmt: skip
     got = uncertainty_sigma(sub, scenario_keys(sub)[1])
     assert got == {"CD_a": drawn["CD_a"], "CM_de": 0.1, "CT_0": drawn["CT_0"]}

@@ -134,17 +134,21 @@ def transmission_zeros(A, B, C, max_abs: float = 1e6) -> np.ndarray:
     return np.sort_complex(z)
 
 
-def plant_feasibility(nominal, plant, V: float, h: float, cases):
+def plant_feasibility(nominal, plant, V: float, h: float, cases, nominal_linearization=None):
     """The LQ feedback of :func:`altitude_feasibility` designed on ``nominal`` (its rigid
     linearisation at its trim at V, h) and closed around ``plant`` (the whole linearisation
     at the plant's own trim there, flexible modes included, not fed back), for each
     (disturbance_known, h_max) of ``cases``; both trims and linearisations are taken once.
+    ``nominal_linearization``: (A, B) of ``nominal`` at its trim at V, h, when already taken
+    (the same for every plant of a table).
     Returns the list of its dicts, None where that closed loop is unstable, and the plant's
     right-half-plane transmission zeros faster than 0.1 rad/s of delta_e -> h (Phi held) and
     of [Phi, delta_e] -> [V, h] (rigid part)."""
     from hfvlab.vehicle import linearize, trim
 
-    An, Bn = linearize(nominal, trim(nominal, V, h, check_region=False))
+    if nominal_linearization is None:
+        nominal_linearization = linearize(nominal, trim(nominal, V, h, check_region=False))
+    An, Bn = nominal_linearization
     Ap, Bp = linearize(plant, trim(plant, V, h, check_region=False))
     A5, B5 = Ap[:5, :5], Bp[:5]
     # right-half-plane zeros faster than 0.1 rad/s: the altitude-density zero near
@@ -185,7 +189,7 @@ def main() -> None:
                   f"{r['fastest_pole']:>6.1f}/s {f['std_h_ft']:>12.5f} "
                   f"{f['least_damping']:>8.3f}")  # fmt: skip
 
-    from hfvlab.scenarios.build import build
+    from hfvlab.scenarios.build import perturbed_plant, scenario_keys
     from hfvlab.scenarios.load import load_scenario
 
     print("\nthe plants of scenarios/paper.toml, seeds 0-9 (+-30 % uncertainty): the feedback")
@@ -197,9 +201,13 @@ def main() -> None:
     print(f"{'seed':>4} " + " ".join(f"{('known' if k else 'states') + f' {hm:g}':>15}"
                                      for k, hm in cases)
           + "  zeros delta_e->h | [Phi, delta_e]->[V, h]")  # fmt: skip
+    V0, h0 = 7699.0, 84999.0
+    lin0 = linearize(p, trim(p, V0, h0, check_region=False))
     for seed in range(10):
-        b = build(load_scenario("scenarios/paper.toml", [f"seed={seed}"]), check_initial=False)
-        results, zeros = plant_feasibility(p, b.setup.plant, 7699.0, 84999.0, cases)
+        # the plant a seed draws, without building the rest of the run
+        sc = load_scenario("scenarios/paper.toml", [f"seed={seed}"])
+        plant, _ = perturbed_plant(sc, p, scenario_keys(sc)[1])
+        results, zeros = plant_feasibility(p, plant, V0, h0, cases, lin0)
         cells = [f"{r['std_h_ft']:>8.4f} / {r['std_delta_e_deg']:4.2f}" if r
                  else f"{'unstable':>15}" for r in results]  # fmt: skip
         fmt = lambda z: ", ".join(f"{v.real:.2f}" + (f"±{abs(v.imag):.2f}j" if v.imag else "")
