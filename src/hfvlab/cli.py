@@ -364,6 +364,66 @@ def start_margin(
         typer.echo(f"seed {seed}: {summary(best_open_loop_start(b.setup, horizon))}")
 
 
+@app.command()
+def flyability(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    knowledge: Annotated[
+        str, typer.Option(help="what the pilot knows: preview, causal or nominal")
+    ] = "causal",
+    duration: Annotated[float | None, typer.Option(help="flight [s]; default: the scenario's")] = (
+        None
+    ),
+    horizon: Annotated[float, typer.Option(help="prediction horizon [s]")] = 3.0,
+    apply: Annotated[float, typer.Option(help="each plan is flown for this long [s]")] = 0.25,
+    out: Annotated[str | None, typer.Option(help="write OUT/flyability.csv and .png")] = None,
+    overrides: Overrides = None,
+) -> None:
+    """Can the scenario be flown at all? A receding-horizon pilot that knows the plant flown
+    (and, with preview, the noise to come) keeps the V and h envelopes or not (kept: they can
+    be kept; not kept: inconclusive). Slow: several seconds of wall time per second flown."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from hfvlab.analysis import receding_horizon as rh
+    from hfvlab.scenarios.build import build
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    settings = rh.PilotSettings(knowledge=knowledge, horizon=horizon, apply=apply)
+    try:
+        settings.check(sc.dt)
+    except ValueError as e:
+        option = str(e).split()[0].replace("_", "-")
+        fail(f"--{option}: {e}")
+    T = sc.duration if duration is None else duration
+    if not 0.0 < T <= sc.duration:
+        fail(f"--duration: must lie in (0, duration = {sc.duration:g}] s (got {duration})")
+    try:
+        b = build(sc, source=scenario, check_initial=False)
+    except ScenarioError as e:
+        fail(str(e))
+    typer.echo(
+        f"{scenario}: receding-horizon pilot, knowledge {knowledge} (docs/flyability.md); "
+        f"vehicle {sc.vehicle}: flexible-mode and canard data ASSUMED (docs/vehicle.md)"
+    )
+    cols = (TextColumn("[bold]flyability"), BarColumn(), TextColumn("{task.completed:.1f} s"),
+            TimeElapsedColumn())  # fmt: skip
+    with Progress(*cols, transient=False) as bar:
+        task = bar.add_task("flight", total=T)
+        run = rh.fly_pilot(b, T, settings, progress=lambda t: bar.update(task, completed=t))
+    typer.echo(rh.summary(run))
+    if out is not None:
+        from pathlib import Path
+
+        names, rows = rh.table(run, b.setup)
+        lines = [",".join(names)] + [",".join(f"{v:.12g}" for v in r) for r in rows]
+        csv = write_text_atomic(Path(out) / "flyability.csv", "\n".join(lines) + "\n")
+        png = rh.plot(run, b.setup, Path(out) / "flyability.png",
+                      title=f"{scenario}, pilot ({knowledge}): {run.status}"
+                      + (f" at {run.event_time:.2f} s" if run.event_time is not None else "")
+                      + " — flexible and canard data ASSUMED")  # fmt: skip
+        typer.echo(f"wrote {csv} and {png}")
+
+
 @app.command("step-size")
 def step_size(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
