@@ -81,6 +81,22 @@ def test_a_causal_pilot_does_not_see_the_noise_to_come_and_a_preview_pilot_does(
             assert np.abs(r1.delta_cmd[first] - r2.delta_cmd[first]).max() > 1e-9
 
 
+def test_a_preview_pilot_sees_no_noise_past_the_scenarios_end():
+    # the plans near the end look past the duration, where the held noise sequence has only
+    # its last samples (noise_at holds the last one); a preview must not read them as a
+    # disturbance to come: changing every sample past the end leaves the flight unchanged.
+    # (A 300-s preview flight of the paper scenario read that held sample over its last
+    # second and left the V envelope at 298.2 s.)
+    b = build(load_scenario(PAPER, ["duration=0.3"]), check_initial=False)
+    k = int(round(0.3 / float(b.setup.noise_period))) + 1
+    noise2 = b.setup.noise.at[k:].set(5.0)
+    b2 = dataclasses.replace(b, setup=dataclasses.replace(b.setup, noise=noise2))
+    s = PilotSettings(knowledge="preview", **SHORT)
+    r1, r2 = (fly_pilot(x, 0.3, s, log_every=1) for x in (b, b2))
+    np.testing.assert_array_equal(r1.delta_cmd, r2.delta_cmd)
+    np.testing.assert_array_equal(r1.x, r2.x)
+
+
 def test_the_nominal_pilots_lumped_disturbance_is_the_plants_derivative_error():
     # "nominal" knowledge: the nominal model plus the held lumped disturbance reproduces the
     # plant's derivative of V, h, gamma, alpha, Q at the plan's start (by definition of an

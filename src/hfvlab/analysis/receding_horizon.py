@@ -176,8 +176,12 @@ def _derivative(setup, model, y, t, d, P):
     )
     dist = w_gm * setup.gm_on * setup.gm_scale * gauss_markov_output(gm) + sv + d_lumped
     xd = rhs(t, x, ganged_inputs(plant, pos["Phi"], pos["delta_e"]), plant, dist)
-    gd = gauss_markov_rhs(gm, w_noise * noise_at(setup.noise, setup.noise_period, t),
-                          setup.gm_gain)  # fmt: skip
+    # past the scenario's end there is no noise to know: the held samples cover the duration
+    # (held_noise draws duration / period + 2), and noise_at would hold the last one, which
+    # a preview would read as a disturbance that never comes
+    known = t <= (setup.noise.shape[0] - 2) * setup.noise_period + 1e-9
+    w = jnp.where(known, w_noise * noise_at(setup.noise, setup.noise_period, t), 0.0)
+    gd = gauss_markov_rhs(gm, w, setup.gm_gain)
     return jnp.concatenate([xd, gd])
 
 
