@@ -60,6 +60,7 @@ from scipy.optimize import minimize
 
 from hfvlab.actuators.chain import positions_from_factors
 from hfvlab.actuators.faults import fault_factors
+from hfvlab.analysis.start_margin import smallest_margins
 from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_rhs, noise_at
 from hfvlab.disturbances.sinusoid import sinusoid_at
 from hfvlab.reference.envelopes import envelope_at
@@ -138,9 +139,7 @@ class PilotRun:
     @property
     def smallest(self) -> dict[str, tuple[float, float]]:
         """{"V": (margin [ft/s], t [s]), "h": (margin [ft], t [s])} at the tightest time."""
-        kV, kh = int(np.argmin(self.margin_V)), int(np.argmin(self.margin_h))
-        return {"V": (float(self.margin_V[kV]), float(self.t[kV])),
-                "h": (float(self.margin_h[kh]), float(self.t[kh]))}  # fmt: skip
+        return smallest_margins(self.t, self.margin_V, self.margin_h)
 
 
 class _Grid(NamedTuple):

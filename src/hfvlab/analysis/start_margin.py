@@ -69,14 +69,19 @@ class StartMargin:
     @property
     def smallest(self) -> dict[str, tuple[float, float]]:
         """{"V": (margin [ft/s], t [s]), "h": (margin [ft], t [s])} at the tightest time."""
-        kV, kh = int(np.argmin(self.margin_V)), int(np.argmin(self.margin_h))
-        return {"V": (float(self.margin_V[kV]), float(self.t[kV])),
-                "h": (float(self.margin_h[kh]), float(self.t[kh]))}  # fmt: skip
+        return smallest_margins(self.t, self.margin_V, self.margin_h)
 
     @property
     def kept(self) -> bool:
         """True when the schedule found keeps z_V and z_h inside their envelopes throughout."""
         return bool(np.min(self.margin_V) > 0.0 and np.min(self.margin_h) > 0.0)
+
+
+def smallest_margins(t, margin_V, margin_h) -> dict[str, tuple[float, float]]:
+    """{"V": (margin [ft/s], t [s]), "h": (margin [ft], t [s])}: the smallest margins of z_V
+    and z_h over a flight and when they occur."""
+    kV, kh = int(np.argmin(margin_V)), int(np.argmin(margin_h))
+    return {"V": (float(margin_V[kV]), float(t[kV])), "h": (float(margin_h[kh]), float(t[kh]))}
 
 
 def _commands(z, t, t_delta, t_Phi):
