@@ -7,7 +7,8 @@ import jax.numpy as jnp
 import pytest
 
 from hfvlab.actuators import ActuatorConfig, FaultSchedule, FaultSetError, actuator_positions
-from hfvlab.actuators.faults import FaultWindow, window
+from hfvlab.actuators.chain import inputs_at_limits
+from hfvlab.actuators.faults import FaultWindow, fault_factors, window
 
 D = math.radians
 
@@ -54,6 +55,49 @@ def test_limits_apply_to_commands_and_positions():
     # a biased surface still stops at its limit
     sched = FaultSchedule(elevator1=(window(0.0, 1.0, D(5.0)),))
     assert float(_positions(sched, 1.0, [D(19.0), 0.0, 0.3])["delta1"]) == pytest.approx(D(20.0))
+
+
+def test_where_the_limits_act_under_the_paper_fault():
+    # §5's fault, elevator 1: sigma 0.6, bias -2 deg; Phi: 0.8, +0.1; commands past the limits
+    sched = FaultSchedule(elevator1=(window(0.0, 0.6, D(-2.0)),), Phi=(window(0.0, 0.8, 0.1),))
+    cmd = jnp.array([D(40.0), D(-40.0), 1.5])
+    fa = sched.arrays()
+    # positions only (the default): 0.6 * 40 - 2 = 22 -> the stop at 20 deg; 0.8 * 1.5 + 0.1
+    # = 1.3 -> 1.2; elevator 2 healthy: -40 -> -20 deg
+    out = actuator_positions(ActuatorConfig(), fa, 1.0, cmd)
+    assert [float(out[k]) for k in ("delta1", "delta2", "Phi")] == pytest.approx(
+        [D(20.0), D(-20.0), 1.2], rel=1e-15
+    )
+    # commands limited first: 0.6 * 20 - 2 = 10 deg; 0.8 * 1.2 + 0.1 = 1.06
+    out = actuator_positions(ActuatorConfig(limit_commands=True), fa, 1.0, cmd)
+    assert [float(out[k]) for k in ("delta1", "delta2", "Phi")] == pytest.approx(
+        [D(10.0), D(-20.0), 1.06], rel=1e-15
+    )
+    # within the range both readings give (6)-(7): 0.6 * 15 - 2 = 7 deg; past the range but
+    # before the stop only the positions-only reading does: 0.6 * 30 - 2 = 16 deg
+    for lim, cmd_deg, expect_deg in ((False, 15.0, 7.0), (True, 15.0, 7.0), (False, 30.0, 16.0)):
+        c = jnp.array([D(cmd_deg), 0.0, 0.5])
+        out = actuator_positions(ActuatorConfig(limit_commands=lim), fa, 1.0, c)
+        assert float(out["delta1"]) == pytest.approx(D(expect_deg), rel=1e-14)
+
+
+def test_inputs_at_limits_follow_the_reading():
+    # elevator 1 at 60 % with -2 deg commanded 25 deg: 13 deg, still moving, unless the
+    # command is limited at 20 deg; elevator 2 stuck (sigma = 0) never follows its command
+    sched = FaultSchedule(
+        elevator1=(window(0.0, 0.6, D(-2.0)),), elevator2=(window(0.0, 0.0, 0.0),)
+    )
+    sigma, nu = fault_factors(sched.arrays(), 1.0)
+    cmd = jnp.array([D(25.0), D(1.0), 0.5])
+    assert [bool(v) for v in inputs_at_limits(ActuatorConfig(), sigma, nu, cmd)] == [
+        False, True, False,
+    ]  # fmt: skip
+    assert [bool(v) for v in inputs_at_limits(ActuatorConfig(limit_commands=True), sigma, nu,
+                                              cmd)] == [True, True, False]  # fmt: skip
+    # a healthy surface at its stop, and Phi at its lower limit
+    sigma, nu = jnp.ones(3), jnp.zeros(3)
+    at = inputs_at_limits(ActuatorConfig(), sigma, nu, jnp.array([D(20.0), D(5.0), 0.05]))
+    assert [bool(v) for v in at] == [True, False, True]
 
 
 def test_both_elevators_stuck_rejected():

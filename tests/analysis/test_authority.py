@@ -40,11 +40,18 @@ def test_ranges_under_the_paper_fault_by_hand():
     # and zeta_e1 = zeta_e2 = 1/2, both elevators commanded to +-20 deg:
     # delta_e = (0.6 (+-20) - 2) / 2 + (+-20) / 2 -> [-17, 15] deg;
     # Phi = 0.8 Phi_cmd + 0.1 over [0.05, 1.2] -> [0.14, 1.06]
-    act = ActuatorConfig()
-    (P_lo, P_hi), (d_lo, d_hi) = input_ranges(act, np.array([0.6, 1.0, 0.8]),
-                                              np.array([D(-2.0), 0.0, 0.1]))  # fmt: skip
+    # with the commands limited before the fault ([actuators] limits = "commands")
+    act = ActuatorConfig(limit_commands=True)
+    sigma, nu = np.array([0.6, 1.0, 0.8]), np.array([D(-2.0), 0.0, 0.1])
+    (P_lo, P_hi), (d_lo, d_hi) = input_ranges(act, sigma, nu)
     assert (P_lo, P_hi) == pytest.approx((0.14, 1.06), abs=1e-12)
     assert (math.degrees(d_lo), math.degrees(d_hi)) == pytest.approx((-17.0, 15.0), abs=1e-9)
+    # positions limited only (the default): a surface that still moves reaches its stops,
+    # so the fault leaves the whole range [-20, 20] deg and [0.05, 1.2]
+    (P_lo, P_hi), (d_lo, d_hi) = input_ranges(ActuatorConfig(), sigma, nu)
+    assert (P_lo, P_hi) == pytest.approx((0.05, 1.2), abs=1e-12)
+    assert (math.degrees(d_lo), math.degrees(d_hi)) == pytest.approx((-20.0, 20.0), abs=1e-9)
+    act = ActuatorConfig()
     # healthy: the command limits themselves
     (P_lo, P_hi), (d_lo, d_hi) = input_ranges(act, np.ones(3), np.zeros(3))
     assert (P_lo, P_hi, d_lo, d_hi) == pytest.approx((0.05, 1.2, D(-20.0), D(20.0)))
@@ -63,9 +70,15 @@ def test_a_need_beyond_the_limit_is_reported_out_of_reach():
     # (-20 + 0.1 * 20) / 2 = -9 deg (by hand), below the trim's: out of reach at 10 s only
     sched = FaultSchedule(elevator1=(window(5.0, 0.0, D(-20.0)),),
                           elevator2=(window(5.0, 0.1, 0.0),))  # fmt: skip
-    a = authority_along_reference(p, pre, ActuatorConfig(), sched.arrays(), [0.0, 10.0])
+    a = authority_along_reference(p, pre, ActuatorConfig(limit_commands=True), sched.arrays(),
+                                  [0.0, 10.0])  # fmt: skip
     assert a.first_shortfall() == 10.0
     assert a.margins["delta_e_up"][1] == pytest.approx(D(-9.0) - tr.delta_e, abs=1e-9)
+    # positions limited only: elevator 2 at 10 % still reaches +20 deg when commanded past
+    # 200 deg, so the highest delta_e is (-20 + 20) / 2 = 0 (by hand): still out of reach
+    a = authority_along_reference(p, pre, ActuatorConfig(), sched.arrays(), [0.0, 10.0])
+    assert a.first_shortfall() == 10.0
+    assert a.margins["delta_e_up"][1] == pytest.approx(0.0 - tr.delta_e, abs=1e-9)
 
 
 def test_scenario_authority_uses_the_plant_the_scenario_flies():

@@ -27,6 +27,7 @@ BAD = [
     ('duration = "long"\n', "duration", "valid number"),
     ("[faults.elevator1]\nt_begin = 1\nsigma = 1.5\n", "faults.elevator1.0.sigma", "less than"),
     ("[actuators]\nPhi_min = 1.5\n", "actuators.Phi_min", "inverted"),
+    ('[actuators]\nlimits = "both"\n', "actuators.limits", "'positions' or 'commands'"),
     ("duration = -5\n", "duration", "greater than 0"),
     ("duration = 10\ndt = 0.003\n", "dt", "does not divide"),
     (

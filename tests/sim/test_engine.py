@@ -156,3 +156,24 @@ def test_sampled_data_mode_holds_commands():
 
 def test_config_is_static():
     assert hash(SimConfig()) == hash(SimConfig())
+
+
+def test_the_limits_reading_reaches_the_plant_and_batches():
+    # elevator 1 at 60 % with a -2 deg bias from t = 0 and a 12-deg range: with the commands
+    # limited first it stops at 0.6 * 12 - 2 = 5.2 deg (eq. (6)); with the positions limited
+    # only, its position is (6) of the command itself, clipped at the stop. One batch with
+    # both readings (the reading is a leaf of the setup, not a compile-time switch).
+    faults = {"elevator1": [{"t_begin": 0.0, "sigma": 0.6, "bias_deg": -2.0}]}
+    b = [_lqr(0.3, log_interval=0.01, faults=faults,
+              actuators={"delta_max_deg": 12.0, "limits": lim})
+         for lim in ("commands", "positions")]  # fmt: skip
+    recs, _ = simulate_batch(b[0].controller, b[0].config, stack_setups([x.setup for x in b]))
+    cmd = np.asarray(recs["commands"])[..., 0]
+    d1 = np.asarray(recs["delta1"])
+    lim = np.radians(12.0)
+    expect = [np.clip(0.6 * np.clip(cmd[0], -lim, lim) + np.radians(-2.0), -lim, lim),
+              np.clip(0.6 * cmd[1] + np.radians(-2.0), -lim, lim)]  # fmt: skip
+    np.testing.assert_allclose(d1, np.stack(expect), rtol=0, atol=1e-15)
+    # the loop asks for more than 12 deg there (trim delta_e is 11.5 deg with elevator 1 weak),
+    # so the readings differ: only the positions-only one gets elevator 1 past 5.2 deg
+    assert d1[0].max() <= np.radians(5.2) + 1e-15 < d1[1].max()

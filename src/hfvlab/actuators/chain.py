@@ -1,4 +1,14 @@
-"""The actuator chain: command limits, faults (6)-(7), two elevators, canard ganging."""
+"""The actuator chain: faults (6)-(7), actuator limits, two elevators, canard ganging.
+
+Where the limits of §5 act is a reading (docs/paper-map.md, "§5 limits"). §5 sets
+"Φ ∈ [0.05, 1.2] and δe ∈ [−20 deg, 20 deg]", and Φ and δe are the *outputs* of the fault
+models (6)-(7), so by default (``limit_commands = False``) only the positions are limited:
+a surface at 60 % effectiveness still reaches its stop when commanded past it, which is
+what the fault compensation of (13)-(14) (commands divided by the estimated effectiveness
+ξ̂) presumes. ``limit_commands = True`` also limits each command to the same range before
+the fault acts, so that a faulty surface loses part of its range (elevator 1 at 60 % with a
+−2° bias then stops at 10°, and the pair commanded alike at 15°).
+"""
 
 from __future__ import annotations
 
@@ -21,6 +31,8 @@ class ActuatorConfig:
     zeta_e1, zeta_e2: elevator gains of delta_e = zeta_e1 delta_e1 + zeta_e2 delta_e2 (§2.3).
         The paper gives no value; 1/2 each makes delta_e the mean of the two surfaces, so a
         healthy pair commanded alike gives delta_e = delta_cmd.
+    limit_commands: also limit each command to the range before the fault model acts
+        (False: only the positions Phi, delta_e1, delta_e2 are limited, as §5 names them).
     """
 
     Phi_min: float = 0.05
@@ -28,14 +40,15 @@ class ActuatorConfig:
     delta_max: float = math.radians(20.0)
     zeta_e1: float = 0.5
     zeta_e2: float = 0.5
+    limit_commands: bool = False
 
 
 def actuator_positions(cfg: ActuatorConfig, fa: FaultArrays, t, commands):
     """Actual positions from commands [delta1_cmd, delta2_cmd, Phi_cmd] (rad, rad, -).
 
-    Each command is first limited (the actuator cannot be driven past its range), the fault
-    model (6)-(7) then acts on the limited command, and the result is limited again (a biased
-    surface still stops at its mechanical limit).
+    The fault model (6)-(7) acts on each command and the resulting position is limited to
+    its range (a surface stops at its mechanical limit, biased or not); with
+    ``cfg.limit_commands`` each command is limited to the same range first.
 
     Returns:
         dict with ``delta1``, ``delta2``, ``delta_e`` [rad], ``Phi`` and the limited commands.
@@ -46,9 +59,12 @@ def actuator_positions(cfg: ActuatorConfig, fa: FaultArrays, t, commands):
 
 def positions_from_factors(cfg: ActuatorConfig, sigma, nu, commands):
     """As :func:`actuator_positions`, with the fault factors sigma (3,), nu (3,) in force."""
-    d1c = jnp.clip(commands[0], -cfg.delta_max, cfg.delta_max)
-    d2c = jnp.clip(commands[1], -cfg.delta_max, cfg.delta_max)
-    phic = jnp.clip(commands[2], cfg.Phi_min, cfg.Phi_max)
+    # jnp.where rather than a Python branch: limit_commands is a leaf of the setup, so
+    # scenarios with either reading can be batched together
+    lim = jnp.asarray(cfg.limit_commands)
+    d1c = jnp.where(lim, jnp.clip(commands[0], -cfg.delta_max, cfg.delta_max), commands[0])
+    d2c = jnp.where(lim, jnp.clip(commands[1], -cfg.delta_max, cfg.delta_max), commands[1])
+    phic = jnp.where(lim, jnp.clip(commands[2], cfg.Phi_min, cfg.Phi_max), commands[2])
     d1 = jnp.clip(sigma[0] * d1c + nu[0], -cfg.delta_max, cfg.delta_max)
     d2 = jnp.clip(sigma[1] * d2c + nu[1], -cfg.delta_max, cfg.delta_max)
     phi = jnp.clip(sigma[2] * phic + nu[2], cfg.Phi_min, cfg.Phi_max)
@@ -57,9 +73,38 @@ def positions_from_factors(cfg: ActuatorConfig, sigma, nu, commands):
         "delta2": d2,
         "delta_e": cfg.zeta_e1 * d1 + cfg.zeta_e2 * d2,
         "Phi": phi,
+        # the commands after the command limit (the commands themselves without it)
         "delta1_cmd_limited": d1c,
         "delta2_cmd_limited": d2c,
         "Phi_cmd_limited": phic,
         "sigma": sigma,
         "nu": nu,
     }
+
+
+#: a command beyond any position the chain can reach (|sigma| <= 1, biases of a few degrees)
+_FAR = 1.0e6
+
+
+def extreme_commands(cfg: ActuatorConfig):
+    """(lowest, highest) commands [delta1, delta2, Phi] (3,) the chain tells apart: the
+    command limits with ``cfg.limit_commands``, otherwise commands far past every position
+    limit (the chain is monotone for sigma >= 0, so these give its range)."""
+    lim = jnp.asarray(cfg.limit_commands)
+    low = jnp.where(lim, jnp.array([-cfg.delta_max, -cfg.delta_max, cfg.Phi_min]), -_FAR)
+    high = jnp.where(lim, jnp.array([cfg.delta_max, cfg.delta_max, cfg.Phi_max]), _FAR)
+    return low, high
+
+
+def inputs_at_limits(cfg: ActuatorConfig, sigma, nu, commands):
+    """(3,) bools for [delta1, delta2, Phi]: the position does not follow a small change of
+    its command there (the command at its limit, or the position at its stop)."""
+    d_max = jnp.array([cfg.delta_max, cfg.delta_max])
+    c = jnp.asarray(commands)
+    pos = positions_from_factors(cfg, sigma, nu, c)
+    p = jnp.stack([pos["delta1"], pos["delta2"], pos["Phi"]])
+    lo = jnp.concatenate([-d_max, jnp.array([cfg.Phi_min])])
+    hi = jnp.concatenate([d_max, jnp.array([cfg.Phi_max])])
+    at_stop = (p <= lo) | (p >= hi) | (jnp.asarray(sigma) == 0.0)
+    cmd_limited = jnp.asarray(cfg.limit_commands) & ((c <= lo) | (c >= hi))
+    return at_stop | cmd_limited

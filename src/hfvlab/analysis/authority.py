@@ -11,8 +11,10 @@ with eq. (1) of the plant that the scenario flies (its own, possibly perturbed,
 coefficients). d_V, d_h are the scenario's sinusoidal perturbations at t; the Gauss-Markov
 processes (17) have zero mean and are left out. The inputs available at t are those of the
 actuator chain with the fault factors (6)-(7) in force, both elevators commanded alike (as
-every controller here commands them): for a command range [-delta_max, delta_max] and
-[Phi_min, Phi_max] the positions range over [chain(lowest), chain(highest)].
+every controller here commands them): the positions range over [chain(lowest command),
+chain(highest command)], i.e. the whole position range for a surface that still moves, and
+with ``[actuators] limits = "commands"`` the positions of the command limits
+[-delta_max, delta_max], [Phi_min, Phi_max] after the fault.
 
 A need outside the available range means that no controller can hold the vehicle on the
 reference there: any run must leave its envelopes. The check is necessary, not sufficient:
@@ -35,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import root
 
-from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
+from hfvlab.actuators.chain import ActuatorConfig, extreme_commands, positions_from_factors
 from hfvlab.actuators.faults import FaultArrays, fault_factors
 from hfvlab.disturbances.sinusoid import sinusoid_at
 from hfvlab.reference.prefilter import StepPrefilter, reference_at
@@ -70,17 +72,17 @@ _PITCH_ALL = jax.jit(jax.vmap(_pitch_accelerations, in_axes=(0, 0, 0, 0, 0, 0, 0
 
 def _ranges(act: ActuatorConfig, sigma, nu):
     """[Phi_lo, Phi_hi, delta_e_lo, delta_e_hi] (4,) of :func:`input_ranges`, as an array."""
-    low = positions_from_factors(act, sigma, nu, jnp.array([-act.delta_max, -act.delta_max,
-                                                            act.Phi_min]))  # fmt: skip
-    high = positions_from_factors(act, sigma, nu, jnp.array([act.delta_max, act.delta_max,
-                                                             act.Phi_max]))  # fmt: skip
+    c_low, c_high = extreme_commands(act)
+    low = positions_from_factors(act, sigma, nu, c_low)
+    high = positions_from_factors(act, sigma, nu, c_high)
     return jnp.stack([low["Phi"], high["Phi"], low["delta_e"], high["delta_e"]])
 
 
 def input_ranges(act: ActuatorConfig, sigma, nu) -> tuple[tuple[float, float], ...]:
     """((Phi_lo, Phi_hi), (delta_e_lo, delta_e_hi)) [-, rad]: the positions the chain gives
-    for the lowest and the highest commands (both elevators alike) under the fault factors
-    sigma (3,), nu (3,). The chain is monotone for sigma >= 0, so these are its range."""
+    for the lowest and the highest commands (both elevators alike; ``extreme_commands``)
+    under the fault factors sigma (3,), nu (3,). The chain is monotone for sigma >= 0, so
+    these are its range."""
     r = [float(v) for v in _ranges(act, sigma, nu)]
     return (r[0], r[1]), (r[2], r[3])
 

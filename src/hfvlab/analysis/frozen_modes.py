@@ -156,7 +156,8 @@ def frozen_modes(
         tk, z, held = closed_loop_state(recs, k)
         lin = linearize_at(b_lin, tk, z, held, gm + tuple(pin), position_passes=POSITION_PASSES,
                            method=method)  # fmt: skip
-        sat = commands_at_limits(recs["commands"][k], b.setup.actuators)
+        sat = commands_at_limits(recs["commands"][k], b.setup.actuators, recs["sigma"][k],
+                                 recs["nu"][k])  # fmt: skip
         out.append(FrozenPoint(tk, lin, tuple(sat)))
     return out
 

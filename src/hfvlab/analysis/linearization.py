@@ -42,7 +42,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hfvlab.actuators.chain import positions_from_factors
+from hfvlab.actuators.chain import inputs_at_limits, positions_from_factors
 from hfvlab.analysis.feasibility import stationary_covariance
 from hfvlab.disturbances.gauss_markov import gauss_markov_rhs
 from hfvlab.reference.envelopes import ENVELOPE_STATES
@@ -95,19 +95,20 @@ def _start(setup):
 
 
 def saturated_inputs(built) -> list[str]:
-    """The commands at their limits at t = 0 (zero slope there: the loop is open)."""
+    """The inputs at their limits at t = 0 (zero slope there: the loop is open)."""
     su = built.setup
-    out = _evaluate_controller(built.controller, su, 0.0, _start(su), su.u_held0, exo_at(su, 0.0))
-    return commands_at_limits(out.commands, su.actuators)
+    ex = exo_at(su, 0.0)
+    out = _evaluate_controller(built.controller, su, 0.0, _start(su), su.u_held0, ex)
+    return commands_at_limits(out.commands, su.actuators, ex.sigma, ex.nu)
 
 
-def commands_at_limits(commands, act) -> list[str]:
-    """Names of the commands [delta1, delta2, Phi] at or beyond their limits."""
-    d1, d2, Phi = (float(v) for v in np.asarray(commands))
-    names = [n for n, d in (("delta1", d1), ("delta2", d2)) if abs(d) >= float(act.delta_max)]
-    if not float(act.Phi_min) < Phi < float(act.Phi_max):
-        names.append("Phi")
-    return names
+def commands_at_limits(commands, act, sigma=(1.0, 1.0, 1.0), nu=(0.0, 0.0, 0.0)) -> list[str]:
+    """Names of the inputs [delta1, delta2, Phi] whose position does not follow their command
+    (the command at its limit or the position at its stop) under the fault factors sigma,
+    nu (3,) (no fault by default)."""
+    at = np.asarray(inputs_at_limits(act, jnp.asarray(sigma, float), jnp.asarray(nu, float),
+                                     jnp.asarray(commands)))  # fmt: skip
+    return [n for n, a in zip(("delta1", "delta2", "Phi"), at, strict=True) if a]
 
 
 _COMPILED: dict = {}

@@ -112,7 +112,8 @@ def perturbed_plant(sc: Scenario, nominal, k_unc):
 def actuator_config(sc: Scenario) -> ActuatorConfig:
     """Limits and elevator gains of ``[actuators]`` (angles converted to rad)."""
     a = sc.actuators
-    return ActuatorConfig(a.Phi_min, a.Phi_max, D(a.delta_max_deg), a.zeta_e1, a.zeta_e2)
+    return ActuatorConfig(a.Phi_min, a.Phi_max, D(a.delta_max_deg), a.zeta_e1, a.zeta_e2,
+                          limit_commands=a.limits == "commands")  # fmt: skip
 
 
 def reference_prefilter(sc: Scenario) -> StepPrefilter:

@@ -62,6 +62,11 @@ class ActuatorSpec(Strict):
     delta_max_deg: float = Field(20.0, gt=0, description="elevator limit, each surface [deg]")
     zeta_e1: float = Field(0.5, gt=0, description="gain of elevator 1 in delta_e")
     zeta_e2: float = Field(0.5, gt=0, description="gain of elevator 2 in delta_e")
+    limits: Literal["positions", "commands"] = Field(
+        "positions",
+        description="where the limits act: on the positions Phi, delta_e1, delta_e2 only (the "
+        "outputs of (6)-(7), as §5 names them), or also on each command before the fault acts",
+    )
 
     @model_validator(mode="after")
     def _limits(self):
