@@ -45,3 +45,15 @@ def test_ordering_over_a_common_span_needs_an_iae():
     lines = ordering(longer, "paper")
     # IAE over [0, 0.5]: 1.5, 0.5, 1.0 ft s -> cicc < ciuc < pfcc
     assert any("IAE of V: cicc < ciuc < pfcc" in s for s in lines)
+
+
+def test_the_report_names_the_scenarios_own_actuator_reading():
+    # the paragraph of choices follows [actuators], not a fixed text
+    from hfvlab.analysis.study import choices_line
+    from hfvlab.scenarios.schema import Scenario
+
+    pos = choices_line(Scenario.model_validate({}))
+    act = {"limits": "commands", "zeta_e1": 0.4, "zeta_e2": 0.6}
+    cmd = choices_line(Scenario.model_validate({"actuators": act}))
+    assert "limits on the positions Φ, δe only" in pos and "ζ_e1 = 0.5, ζ_e2 = 0.5" in pos
+    assert "on each command before the fault acts" in cmd and "ζ_e1 = 0.4, ζ_e2 = 0.6" in cmd

@@ -94,7 +94,9 @@ def test_unknown_vehicle_exits_2():
 def test_paper_scenario_is_feasible_with_fault_margin():
     """vehicle-data.md §3: trim inputs at the start and at the end of the paper's manoeuvre
     lie inside the limits with room for the paper's fault (elevator 1 sigma = 0.6,
-    nu = -2 deg; Phi sigma = 0.8, nu = 0.1), with delta_e = (delta1 + delta2)/2."""
+    nu = -2 deg; Phi sigma = 0.8, nu = 0.1), with delta_e = (delta1 + delta2)/2, under the
+    stricter reading of the limits (on the commands as well, ``limits = "commands"``; with
+    the positions limited only, the faulty pair still reaches 20 deg)."""
     p = get_vehicle("parker2007")
     for V, h in [(7699.0, 84999.0), (8700.0, 88000.0)]:
         tr = trim(p, V, h, check_region=False)

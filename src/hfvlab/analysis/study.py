@@ -204,6 +204,25 @@ def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
     return out
 
 
+def choices_line(sc: Scenario) -> str:
+    """The report's paragraph of the choices made where the paper is silent, with the
+    scenario's own actuator reading and elevator gains."""
+    a = sc.actuators
+    limits = ("on the positions Φ, δe only (the outputs of (6)-(7), as §5 names them)"
+              if a.limits == "positions" else
+              "on each command before the fault acts, and on the positions")  # fmt: skip
+    return (
+        "**Choices where the paper is silent** (all in docs/paper-map.md): duration 300 s; "
+        "the reference prefilter ω³/(s+ω)³, ω = 0.04 rad/s; Gauss-Markov noise held over 1 ms, "
+        "Δγ, Δα, ΔQ in deg/s, deg/s, deg/s²; the sinusoids on V̇ and ḣ; the ±30 % uncertainty "
+        "drawn per coefficient from the scenario seed; the elevator bias in degrees; "
+        f"elevator gains ζ_e1 = {a.zeta_e1:g}, ζ_e2 = {a.zeta_e2:g}; the actuator limits "
+        f"{limits}; angles of the envelopes in rad; metrics by the trapezoidal rule on the "
+        "logged samples, u̇ by central differences, δe in degrees, every metric up to the "
+        "run's first event."
+    )
+
+
 def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
                 wall_s: float) -> Path:  # fmt: skip
     """Write the run files, figures, tables and report.md into ``out``."""
@@ -251,12 +270,7 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
         "docs/ciuc.md), whose gains come from PFCC's by the written procedure "
         "`hfvlab.control.conventional.fair_gains` (the same linearised loop per channel).",
         "",
-        "**Choices where the paper is silent** (all in docs/paper-map.md): duration 300 s; "
-        "the reference prefilter ω³/(s+ω)³, ω = 0.04 rad/s; Gauss-Markov noise held over 1 ms, "
-        "Δγ, Δα, ΔQ in deg/s, deg/s, deg/s²; the sinusoids on V̇ and ḣ; the ±30 % uncertainty "
-        "drawn per coefficient from the scenario seed; the elevator bias in degrees; angles of "
-        "the envelopes in rad; metrics by the trapezoidal rule on the logged samples, u̇ by "
-        "central differences, δe in degrees, every metric up to the run's first event.",
+        choices_line(sc),
         "",
     ]
     for case in ("paper", "quiet"):
