@@ -58,7 +58,9 @@ def to_dataset(recs: dict, status: dict, controller, scenario_toml: str, extra_a
     data["V_ref_dot"] = (("t",), ref[:, 1], {"units": "ft/s^2"})
     data["h_ref"] = (("t",), ref[:, 2], {"units": "ft"})
     data["h_ref_dot"] = (("t",), ref[:, 3], {"units": "ft/s"})
-    data["Phi_cmd"] = (("t",), g(recs["Phi_cmd"]), {"long_name": "Phi command (limited)"})
+    # the commands as the chain received them: limited only where [actuators] limits =
+    # "commands" (the positions Phi, delta1, delta2 are always within their limits)
+    data["Phi_cmd"] = (("t",), g(recs["Phi_cmd"]), {"long_name": "Phi command"})
     data["Phi"] = (("t",), g(recs["Phi"]), {"long_name": "actual Phi"})
     for k in ("delta1_cmd", "delta2_cmd", "delta1", "delta2", "delta_e"):
         data[k] = (("t",), g(recs[k]), {"units": "rad"})
