@@ -86,25 +86,29 @@ def positions_from_factors(cfg: ActuatorConfig, sigma, nu, commands):
 _FAR = 1.0e6
 
 
+def _range(cfg: ActuatorConfig):
+    """(lowest, highest) [delta1, delta2, Phi] (3,) of the limits."""
+    lo = jnp.stack([-cfg.delta_max, -cfg.delta_max, cfg.Phi_min])
+    hi = jnp.stack([cfg.delta_max, cfg.delta_max, cfg.Phi_max])
+    return lo, hi
+
+
 def extreme_commands(cfg: ActuatorConfig):
     """(lowest, highest) commands [delta1, delta2, Phi] (3,) the chain tells apart: the
     command limits with ``cfg.limit_commands``, otherwise commands far past every position
     limit (the chain is monotone for sigma >= 0, so these give its range)."""
     lim = jnp.asarray(cfg.limit_commands)
-    low = jnp.where(lim, jnp.array([-cfg.delta_max, -cfg.delta_max, cfg.Phi_min]), -_FAR)
-    high = jnp.where(lim, jnp.array([cfg.delta_max, cfg.delta_max, cfg.Phi_max]), _FAR)
-    return low, high
+    lo, hi = _range(cfg)
+    return jnp.where(lim, lo, -_FAR), jnp.where(lim, hi, _FAR)
 
 
 def inputs_at_limits(cfg: ActuatorConfig, sigma, nu, commands):
     """(3,) bools for [delta1, delta2, Phi]: the position does not follow a small change of
     its command there (the command at its limit, or the position at its stop)."""
-    d_max = jnp.array([cfg.delta_max, cfg.delta_max])
     c = jnp.asarray(commands)
     pos = positions_from_factors(cfg, sigma, nu, c)
     p = jnp.stack([pos["delta1"], pos["delta2"], pos["Phi"]])
-    lo = jnp.concatenate([-d_max, jnp.array([cfg.Phi_min])])
-    hi = jnp.concatenate([d_max, jnp.array([cfg.Phi_max])])
+    lo, hi = _range(cfg)
     at_stop = (p <= lo) | (p >= hi) | (jnp.asarray(sigma) == 0.0)
     cmd_limited = jnp.asarray(cfg.limit_commands) & ((c <= lo) | (c >= hi))
     return at_stop | cmd_limited

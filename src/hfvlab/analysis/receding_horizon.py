@@ -59,12 +59,9 @@ import numpy as np
 from scipy.optimize import minimize
 
 from hfvlab.actuators.chain import positions_from_factors
-from hfvlab.actuators.faults import fault_factors
-from hfvlab.analysis.start_margin import smallest_margins
-from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_rhs, noise_at
-from hfvlab.disturbances.sinusoid import sinusoid_at
-from hfvlab.reference.envelopes import envelope_at
-from hfvlab.reference.prefilter import reference_at
+from hfvlab.analysis.start_margin import signals_along, smallest_margins
+from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_rhs
+from hfvlab.sim.engine import exo_at
 from hfvlab.sim.rk4 import rk4_step
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 
@@ -168,18 +165,17 @@ def _derivative(setup, model, y, t, d, P):
     Gauss-Markov output, lumped disturbance (5,) added to V, h, gamma, alpha, Q)."""
     plant, w_noise, w_gm, d_lumped = model
     x, gm = y[:9], y[9:]
-    pos = positions_from_factors(setup.actuators, *fault_factors(setup.faults, t),
-                                 jnp.stack([d, d, P]))  # fmt: skip
-    sv = setup.sin_on * sinusoid_at(
-        t, setup.sin_t_start, setup.sin_amp_V, setup.sin_amp_h, setup.sin_omega
-    )
-    dist = w_gm * setup.gm_on * setup.gm_scale * gauss_markov_output(gm) + sv + d_lumped
+    # the engine's time-only signals (faults, sinusoids, noise sample); the reference and
+    # envelopes it also returns are unused here, and the compiler drops them
+    ex = exo_at(setup, t)
+    pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, jnp.stack([d, d, P]))
+    dist = w_gm * setup.gm_on * setup.gm_scale * gauss_markov_output(gm) + ex.sin + d_lumped
     xd = rhs(t, x, ganged_inputs(plant, pos["Phi"], pos["delta_e"]), plant, dist)
     # past the scenario's end there is no noise to know: the held samples cover the duration
     # (held_noise draws duration / period + 2), and noise_at would hold the last one, which
     # a preview would read as a disturbance that never comes
     known = t <= (setup.noise.shape[0] - 2) * setup.noise_period + 1e-9
-    w = jnp.where(known, w_noise * noise_at(setup.noise, setup.noise_period, t), 0.0)
+    w = jnp.where(known, w_noise * ex.w, 0.0)
     gd = gauss_markov_rhs(gm, w, setup.gm_gain)
     return jnp.concatenate([xd, gd])
 
@@ -197,20 +193,20 @@ def _roll(setup, grid: _Grid, y0, t0, knots, model, steps: int):
     return jax.lax.scan(step, y0, jnp.arange(steps))[1]
 
 
-def _sides(setup, grid: _Grid, ys, t0):
-    """z + k_L and k_H - z of V and h (steps, 4) at the states ``ys``, and k_H (steps, 2)."""
-    ts = t0 + (jnp.arange(ys.shape[0]) + 1) * grid.dt
-    ref = jax.vmap(lambda t: reference_at(setup.prefilter, t))(ts)
-    env = jax.vmap(lambda t: envelope_at(setup.envelopes, t))(ts)
+def _sides(ys, signals):
+    """z + k_L and k_H - z of V and h (steps, 4) at the states ``ys``, and k_H (steps, 2);
+    ``signals`` = (reference, envelopes) at the states' times (``start_margin.signals_along``)."""
+    ref, env = signals
     zV, zh = ys[:, 0] - ref.V, ys[:, 1] - ref.h
     m = jnp.stack([zV + env.k_L[:, 0], env.k_H[:, 0] - zV,
                    zh + env.k_L[:, 1], env.k_H[:, 1] - zh], axis=1)  # fmt: skip
-    return m, env.k_H[:, :2], ref
+    return m, env.k_H[:, :2]
 
 
-def _loss(knots, setup, grid: _Grid, y0, t0, model, beta, steps: int):
+def _loss(knots, setup, grid: _Grid, y0, t0, model, beta, signals, steps: int):
     ys = _roll(setup, grid, y0, t0, knots, model, steps)
-    m, kH, ref = _sides(setup, grid, ys, t0)
+    m, kH = _sides(ys, signals)
+    ref = signals[0]
     m = m / jnp.repeat(kH, 2, axis=1)
     soft = -(jax.nn.logsumexp(-beta * m) - jnp.log(m.size)) / beta
     # distance from the middle of each envelope, (k_H - k_L) / 2, in units of k_H
@@ -279,6 +275,8 @@ def fly_pilot(
     logs, status, event = [], "ok", None
     while t0 < T - 1e-9:
         steps = min(n_apply, int(round((T - t0) / dt)))
+        # the reference and envelopes over the horizon depend on t0 only: once per plan
+        signals = signals_along(setup, t0 + (jnp.arange(n_plan) + 1) * dt)
         if s.knowledge == "preview":
             model = truth
         elif s.knowledge == "causal":
@@ -290,27 +288,29 @@ def fly_pilot(
             (s.beta / 4, max(1, s.maxiter // 2)), (s.beta, s.maxiter)]  # fmt: skip
         improved = False
         for beta, iters in stages:
+            first = []  # the warm start's loss: L-BFGS-B evaluates the start first
 
-            def fun(z, beta=beta, model=model, y=y, t0=t0):
+            def fun(z, beta=beta, model=model, y=y, t0=t0, first=first, signals=signals):
                 v, g = _VALUE_AND_GRAD(
-                    jnp.asarray(z), setup, grid, y, t0, model, beta, steps=n_plan
+                    jnp.asarray(z), setup, grid, y, t0, model, beta, signals, steps=n_plan
                 )
                 v, g = float(v), np.asarray(g, dtype=float)
                 if not (math.isfinite(v) and np.all(np.isfinite(g))):
-                    return _UNFLYABLE, np.zeros_like(g)
+                    v, g = _UNFLYABLE, np.zeros_like(g)
+                if not first:
+                    first.append(v)
                 return v, g
 
-            f_start = fun(knots)[0]
             res = minimize(fun, knots, jac=True, method="L-BFGS-B", bounds=bounds,
                            options={"maxiter": iters})  # fmt: skip
-            if math.isfinite(res.fun) and res.fun < f_start:
+            if math.isfinite(res.fun) and res.fun < first[0]:
                 knots, improved = res.x, True
         plans += 1
         unimproved += not improved
         if plans == 1:
             cmd0 = _commands(grid, 0.0, 0.0, jnp.asarray(knots), jnp.asarray(setup.x0))
         ys = _ROLL(setup, grid, y, t0, jnp.asarray(knots), truth, steps=steps)
-        m, _, _ = _SIDES(setup, grid, ys, t0)
+        m, _ = _SIDES(ys, jax.tree_util.tree_map(lambda a, n=steps: a[:n], signals))
         xs = np.asarray(ys[:, :9])
         ts = t0 + (np.arange(steps) + 1) * dt
         dP = _COMMANDS_ALONG(grid, jnp.asarray(ts), t0, jnp.asarray(knots), jnp.asarray(xs))
@@ -343,11 +343,8 @@ def fly_pilot(
     keep[-1] = True  # the last step (the event, if any) is always logged
     t, x, dc, Pc, m = t[keep], x[keep], dc[keep], Pc[keep], m[keep]
     t, x = np.concatenate([[0.0], t]), np.concatenate([np.asarray(setup.x0)[None], x])
-    env0, ref0 = envelope_at(setup.envelopes, 0.0), reference_at(setup.prefilter, 0.0)
-    z0 = (float(setup.x0[0] - ref0.V), float(setup.x0[1] - ref0.h))
-    m0 = np.array([[z0[0] + float(env0.k_L[0]), float(env0.k_H[0]) - z0[0],
-                    z0[1] + float(env0.k_L[1]), float(env0.k_H[1]) - z0[1]]])  # fmt: skip
-    m = np.concatenate([m0, m])
+    m0, _ = _SIDES(jnp.asarray(setup.x0)[None], signals_along(setup, jnp.zeros(1)))
+    m = np.concatenate([np.asarray(m0), m])
     return PilotRun(
         settings=s, t=t, x=x,
         delta_cmd=np.concatenate([[float(cmd0[0])], dc]),
@@ -391,8 +388,7 @@ def summary(run: PilotRun) -> str:
 def table(run: PilotRun, setup) -> tuple[list[str], np.ndarray]:
     """Column names and rows of the logged flight: t, V, h, the errors z_V, z_h, their
     envelopes k_L, k_H, the margins, alpha, Q, the elevator and fuel commands."""
-    ref = jax.vmap(lambda t: reference_at(setup.prefilter, t))(jnp.asarray(run.t))
-    env = jax.vmap(lambda t: envelope_at(setup.envelopes, t))(jnp.asarray(run.t))
+    ref, env = signals_along(setup, jnp.asarray(run.t))
     kL, kH = np.asarray(env.k_L), np.asarray(env.k_H)
     cols = ["t_s", "V_ft_s", "h_ft", "z_V_ft_s", "z_h_ft", "k_VL_ft_s", "k_VH_ft_s",
             "k_hL_ft", "k_hH_ft", "margin_V_ft_s", "margin_h_ft", "alpha_deg", "Q_deg_s",

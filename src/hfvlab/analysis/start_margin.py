@@ -113,7 +113,7 @@ def _trajectory(setup, z, t_delta, t_Phi, dt, n):
     return jnp.concatenate([setup.x0[None], xs])
 
 
-def _signals(setup, ts):
+def _signals_along(setup, ts):
     """The reference and the envelopes at every time of the grid (they do not depend on the
     schedule: evaluated once, not at every step of the optimiser)."""
     ref = jax.vmap(lambda t: reference_at(setup.prefilter, t))(ts)
@@ -121,7 +121,8 @@ def _signals(setup, ts):
     return ref, env
 
 
-_SIGNALS = jax.jit(_signals)
+#: (reference, envelopes) at every time of ``ts``; shared with the receding-horizon pilot
+signals_along = jax.jit(_signals_along)
 
 
 def _margins(xs, ref, env):
@@ -172,7 +173,7 @@ def best_open_loop_start(
         raise ValueError(f"horizon ({horizon}) and dt ({dt}) must be positive, horizon >= 2 dt")
     n = int(round(horizon / dt))
     ts = jnp.arange(n + 1) * dt
-    ref, env = _SIGNALS(setup, ts)
+    ref, env = signals_along(setup, ts)
     t_delta = jnp.asarray(np.linspace(0.0, horizon, max(2, round(horizon / knot_delta) + 1)))
     t_Phi = jnp.asarray(np.linspace(0.0, horizon, max(2, round(horizon / knot_Phi) + 1)))
     act = setup.actuators
