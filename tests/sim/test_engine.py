@@ -177,3 +177,25 @@ def test_the_limits_reading_reaches_the_plant_and_batches():
     # the loop asks for more than 12 deg there (trim delta_e is 11.5 deg with elevator 1 weak),
     # so the readings differ: only the positions-only one gets elevator 1 past 5.2 deg
     assert d1[0].max() <= np.radians(5.2) + 1e-15 < d1[1].max()
+
+
+def test_a_shortened_run_is_the_start_of_the_longer_one():
+    # the noise is one sequence per seed (disturbances.gauss_markov.held_noise), so cutting a
+    # run's duration keeps the disturbances, and with them the states, of its first seconds;
+    # drawn for the whole run at once, the 1-s run would see other noise from t = 0
+    doc = {
+        "controller": "lqr",
+        "seed": 5,
+        "envelopes": {"enforce": []},
+        "disturbances": {"gauss_markov": {"scale": {"gamma": 1e-3, "alpha": 1e-3, "Q": 1e-3}}},
+    }
+    runs = []
+    for duration in (1.0, 2.0):
+        b = build(Scenario.model_validate(doc | {"duration": duration}))
+        runs.append(simulate(b.controller, b.config, b.setup)[0])
+    n = np.asarray(runs[0]["t"]).size
+    assert np.asarray(runs[1]["t"]).size > n
+    for key in ("x", "dist"):
+        a, b = np.asarray(runs[0][key]), np.asarray(runs[1][key])[:n]
+        assert np.array_equal(a, b), key
+    assert np.abs(np.asarray(runs[0]["dist"])).max() > 0  # the noise is on

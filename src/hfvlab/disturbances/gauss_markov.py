@@ -7,7 +7,8 @@ driven by independent Gaussian white noises w_i "with the variance of 1". A cont
 white noise has no variance, so a convention is needed; hfvlab follows what a Simulink
 Random Number block does: a N(0, 1) sample held over each noise period T_n (configurable,
 ``noise_period``), drawn from a seeded JAX PRNG. The held sequence is precomputed once per run
-(shape (n_samples, 5)), so the same seed gives the same run serially, batched or distributed.
+(shape (n_samples, 5)), so the same seed gives the same run serially, batched or distributed,
+and whatever the duration the samples are the start of one sequence per seed.
 The output variance of (17) under this convention is about k^2 T_n / 2 (white-noise limit),
 so T_n matters: docs/paper-map.md records the default.
 
@@ -24,7 +25,12 @@ GM_ORDER = ("V", "h", "gamma", "alpha", "Q")
 
 
 def held_noise(key, duration: float, noise_period: float, n: int = 5):
-    """N(0, 1) samples (n_samples, n), one per noise period, for a run of ``duration`` s."""
+    """N(0, 1) samples (n_samples, n), one per noise period, for a run of ``duration`` s.
+
+    Sample i depends on the key and i only, not on n_samples (the partitionable threefry
+    that importing hfvlab selects): a run of any duration sees the start of one sequence
+    per seed, so a shortened run is the beginning of the long one.
+    """
     n_samples = int(round(duration / noise_period)) + 2
     return jax.random.normal(key, (n_samples, n), dtype=jnp.float64)
 

@@ -1,0 +1,29 @@
+"""The held noise of (17): one sequence per seed, whatever the duration of the run."""
+
+import jax
+import numpy as np
+
+import hfvlab  # noqa: F401  (float64 and the partitionable threefry)
+from hfvlab.disturbances.gauss_markov import held_noise
+
+
+def test_importing_hfvlab_selects_the_partitionable_threefry():
+    # the default from JAX 0.5 on only; pyproject.toml allows 0.4.30, where the other
+    # generator draws another sequence for the same seed, and one per shape
+    assert jax.config.jax_threefry_partitionable
+
+
+def test_shorter_and_longer_runs_see_the_start_of_the_same_sequence():
+    key = jax.random.PRNGKey(11)
+    ref = np.asarray(held_noise(key, 300.0, 1e-2))
+    assert ref.shape == (30_002, 5)  # duration / period + 2
+    short = np.asarray(held_noise(key, 120.0, 1e-2))
+    assert short.shape == (12_002, 5)
+    assert np.array_equal(short, ref[:12_002])
+    long = np.asarray(held_noise(key, 700.0, 1e-2))
+    assert np.array_equal(long[:30_002], ref)
+    # N(0, 1) samples: mean 0 and variance 1 within 5 standard errors over 70 002 x 5
+    assert abs(long.mean()) < 5 / np.sqrt(long.size)
+    assert abs(long.var() - 1.0) < 5 * np.sqrt(2 / long.size)
+    # independent channels: correlation within 5 / sqrt(N) of 0
+    assert abs(np.corrcoef(long[:, 0], long[:, 1])[0, 1]) < 5 / np.sqrt(long.shape[0])
