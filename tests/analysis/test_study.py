@@ -47,6 +47,37 @@ def test_ordering_over_a_common_span_needs_an_iae():
     assert any("IAE of V: cicc < ciuc < pfcc" in s for s in lines)
 
 
+def test_those_that_flew_the_whole_scenario_are_ordered_over_it():
+    """With one controller out early, the two that flew the whole scenario are still ordered
+    by the Table 3 indices over the whole run (the rows' own values), with whether PFCC is
+    the lowest among them; a controller out early takes no part in that ordering."""
+    from hfvlab.analysis.study import StudyRun, as_bullets, ordering
+
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    ds = xr.Dataset({"z_V": ("t", np.ones_like(t)), "z_h": ("t", np.ones_like(t))},
+                    coords={"t": t})  # fmt: skip
+
+    def run(label, status, t_end, iae_V, iae_h):
+        row = {"status": status, "event_time": t_end, "t_end": t_end, "iae_V": iae_V,
+               "rmse_V": iae_V, "iae_h": iae_h, "rmse_h": iae_h}  # fmt: skip
+        return StudyRun("paper", label, ds, row)
+
+    runs = [run("pfcc", "ok", 1.0, 2.0, 1.0), run("cicc", "left_envelope", 0.5, 0.1, 0.1),
+            run("ciuc", "ok", 1.0, 1.0, 3.0)]  # fmt: skip
+    lines = ordering(runs, "paper")
+    assert any("among those that flew it (pfcc, ciuc)" in s for s in lines)
+    nested = [s.strip() for s in lines if s.startswith("  ")]
+    assert nested == ["iae_V: ciuc < pfcc — PFCC lowest: no",
+                      "rmse_V: ciuc < pfcc — PFCC lowest: no",
+                      "iae_h: pfcc < ciuc — PFCC lowest: yes",
+                      "rmse_h: pfcc < ciuc — PFCC lowest: yes"]  # fmt: skip
+    md = as_bullets(lines)
+    assert all(m.startswith("  * ") for m in md if "lowest" in m)
+    # only one flew the whole scenario: nothing to order over it
+    runs[2] = run("ciuc", "left_envelope", 0.7, 1.0, 3.0)
+    assert not any("among those" in s for s in ordering(runs, "paper"))
+
+
 def test_the_report_names_the_scenarios_own_actuator_reading():
     # the paragraph of choices follows [actuators], not a fixed text
     from hfvlab.analysis.study import choices_line

@@ -22,6 +22,7 @@ from hfvlab.analysis.study import (
     T3,
     T4,
     StudyRun,
+    as_bullets,
     fly,
     ordering,
     status_line,
@@ -111,7 +112,7 @@ def write_compare(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
     L += [status_line(f"{r.label} (`{r.ds.attrs['controller_spec']}`)", r.row) for r in runs]
     L += ["", "## Table 3 indices (IAE, RMSE)", "", t3, "## Table 4 indices (MACA)", "", t4,
           "## Ordering", ""]  # fmt: skip
-    L += [f"* {s}" for s in ordering(runs, CASE, labels, claim=None)]
+    L += as_bullets(ordering(runs, CASE, labels, claim=None))
     L += ["", f"![Fig. 3]({f3.name})", "", f"![Fig. 4]({f4.name})", "", f"![Fig. 5]({f5.name})",
           ""]  # fmt: skip
     return write_text_atomic(out / "report.md", "\n".join(L))

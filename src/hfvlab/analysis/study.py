@@ -194,13 +194,31 @@ def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
             vals = ", ".join(f"{c} {_f(val[c])}" for c in order)
             out.append(f"Over the span {every} flew (0-{span:.2f} s), IAE of {ch}: "
                        f"{' < '.join(order)} ({vals} ft s).")  # fmt: skip
+        # those that flew the whole scenario can still be compared on its whole span
+        flown = [c for c in labels if full[c]]
+        if len(flown) >= 2:
+            out.append(f"Over the whole scenario, among those that flew it ({', '.join(flown)}):")
+            out += ["  " + s for s in _index_orders(rows, flown, claim if claim in flown else None)]
     else:
-        for k in T3:
-            order = sorted(labels, key=lambda c: rows[c][k])
-            line = f"{k}: {' < '.join(order)}"
-            if claim:
-                line += f" — {claim.upper()} lowest: {'yes' if order[0] == claim else 'no'}"
-            out.append(line)
+        out += _index_orders(rows, labels, claim)
+    return out
+
+
+def as_bullets(lines: list[str]) -> list[str]:
+    """Markdown list items of :func:`ordering`'s statements (those indented by two spaces
+    nested under the one before)."""
+    return [f"  * {s[2:]}" if s.startswith("  ") else f"* {s}" for s in lines]
+
+
+def _index_orders(rows: dict, labels, claim: str | None) -> list[str]:
+    """One line per index of Table 3: the controllers ``labels`` from lowest to highest."""
+    out = []
+    for k in T3:
+        order = sorted(labels, key=lambda c: rows[c][k])
+        line = f"{k}: {' < '.join(order)}"
+        if claim:
+            line += f" — {claim.upper()} lowest: {'yes' if order[0] == claim else 'no'}"
+        out.append(line)
     return out
 
 
@@ -288,7 +306,7 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
             "Does the paper's ordering hold?",
             "",
         ]
-        L += [f"* {s}" for s in ordering(runs, case)]
+        L += as_bullets(ordering(runs, case))
         L += ["", f"![Fig. 3]({figs[case][0].name})", "", f"![Fig. 4]({figs[case][1].name})", "",
               f"![Fig. 5]({figs[case][2].name})", ""]  # fmt: skip
     L += ["## Files", "",
