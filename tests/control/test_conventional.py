@@ -25,7 +25,7 @@ def test_stored_gains_are_the_written_procedure():
     # a2 = (0.25 + 0.25) 188.6^2 = 17784.98; the observer bandwidths per channel, as PFCC's
     assert want["k_Q"] == pytest.approx(90.1104, rel=1e-5)
     assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((377.2, 17784.98))
-    assert want["observer_omega"] == [1.652, 2.901, 12.68, 1.387, 1.99]
+    assert want["observer_omega"] == [1.652, 20.0, 12.68, 1.387, 1.99]
 
 
 def test_cicc_barrier_factor_is_the_gradient_of_the_log_blf():
@@ -114,7 +114,7 @@ def test_conventional_observer_bandwidths_are_checked_and_kept_per_channel(name)
 
     over = ["duration=0.1", f"controller={name}"]
     got = build(load_scenario("scenarios/paper.toml", over)).setup.cparams.obs_omega
-    np.testing.assert_array_equal(got, [1.652, 2.901, 12.68, 1.387, 1.99])  # paper.toml
+    np.testing.assert_array_equal(got, [1.652, 20.0, 12.68, 1.387, 1.99])  # paper.toml
     one = build(load_scenario("scenarios/paper.toml", over + [f"gains.{name}.observer_omega=3"]))
     assert one.setup.cparams.obs_omega.shape == (5,)
     np.testing.assert_array_equal(one.setup.cparams.obs_omega, [3.0] * 5)

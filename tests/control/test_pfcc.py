@@ -1,6 +1,7 @@
 """PFCC on the paper scenario: the printed form's status, the working form's envelopes."""
 
 import csv
+import math
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +79,36 @@ def test_working_form_flies_through_the_paper_fault():
     # at 15 s) and |z_h| falls from 0.66 ft at 7 s to 0.097 ft at 15 s
     assert np.max(np.abs(z[after, 0])) < 0.2
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
+
+
+def test_working_form_holds_the_altitude_against_the_sinusoid_of_section_5():
+    """Cruise (no reference steps), the faults of §5 and the sinusoids 3 sin(pi t / 10) on V_dot
+    and sin(pi t / 10) on h_dot, both moved from t = 200 s to t = 10 s, without the
+    uncertainty and (17): every envelope kept for 40 s.
+
+    Independent computation: the observer's error for d = A sin(W t) is
+    E(jW) = (-W^2 + 2 j w W) / (jW + w)^2; with A = 1 ft/s, W = pi/10, the altitude loop far
+    slower than W (0.032 1/s), the altitude error is about A |E| / W: 0.682 ft with the h
+    observer at w = 2.901 rad/s (the working form before this bandwidth; more than the
+    envelope's width of 0.6 ft, and measured: Q at 20.6 s here), 0.100 ft at 20 rad/s."""
+    w_old, w_new, W = 2.901, 20.0, math.pi / 10
+    amp = lambda w: abs((-(W**2) + 2j * w * W) / (1j * W + w) ** 2) / W
+    assert amp(w_old) == pytest.approx(0.682, abs=1e-3)
+    assert amp(w_new) == pytest.approx(0.100, abs=1e-3)
+    shift = ["disturbances.sinusoid.t_start=10", "faults.elevator1.t_begin=10",
+             "faults.Phi.t_begin=10"]  # fmt: skip
+    cruise = ["duration=40", "reference.dV=0", "reference.dh=0",
+              "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false"]  # fmt: skip
+    t, z = _working_form_run(cruise + shift)
+    on = t > 20.0  # one whole period of the sinusoid, from half a period after its start
+    # the altitude error's amplitude (half its peak to peak; measured 0.121 ft, about a
+    # standing +0.05 ft) within 50 % of the observer's share: the gamma loop's lag adds a little
+    half = (z[on, 1].max() - z[on, 1].min()) / 2
+    assert 0.5 * amp(w_new) < half < 1.5 * amp(w_new)
+    old = f"gains.pfcc.observer_omega=[1.652,{w_old},12.68,1.387,1.99]"
+    b = build(load_scenario(PAPER, cruise + shift + [old]))
+    _, st = simulate(b.controller, b.config, b.setup)
+    assert status_of(st)["status"] == "left_envelope"
 
 
 def test_pitch_braking_flies_the_start_under_the_uncertainty():

@@ -12,11 +12,12 @@ Two forms, chosen with the parameter ``form``:
     turned off alone (``--set gains.pfcc.SWITCH=false``). docs/pfcc-diagnosis.md gives the
     evidence for each, and states plainly how far the working form gets: on this model it
     keeps every envelope over the whole paper scenario with its faults but without the
-    aerodynamic uncertainty and disturbances; with the disturbances of §5 it leaves an
-    envelope after 54 s (noise seed 0 at dt = 0.5 ms; 116 s at 1 ms: its long runs are not
-    resolved in dt), and with the ±30 % uncertainty of seed 0 as well (the full paper
-    scenario) after 17.4 s. It does NOT yet keep every envelope over the whole paper
-    scenario.
+    aerodynamic uncertainty and disturbances, and with the faults and the sinusoids of §5;
+    with the Gauss-Markov disturbances (17) as well it leaves an envelope after 54 s (noise
+    seed 0 at dt = 1 ms; 162 s at 0.5 ms: its long runs are not resolved in dt), and with the
+    ±30 % uncertainty of seed 0 as well (the full paper scenario) after 17.4 s; 7 of 200
+    random draws keep every envelope. It does NOT yet keep every envelope over the whole
+    paper scenario.
 
     - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
       form is zero at Z = 0, so the trim inputs could only come from standing errors; the
@@ -177,8 +178,13 @@ WORKING_GAINS = dict(
     filter_speed_gamma=1.378, filter_speed_alpha=300.0, filter_speed_Q=188.6,
     c1_gamma=1.55, c1_alpha=1.18, c1_Q=1.07,
     # one observer bandwidth per channel (V, h, gamma, alpha, Q) [rad/s]: the flight-path
-    # channel's fast, to cancel Delta_gamma of (17) before it reaches the altitude
-    observer_omega=[1.652, 2.901, 12.68, 1.387, 1.99],
+    # channel's fast, to cancel Delta_gamma of (17) before it reaches the altitude; the
+    # altitude channel's at 20 rad/s (the searches' 2.901 never met the sinusoid of §5, which
+    # starts at 200 s: its h_dot term sin(pi t / 10) then leaves 0.21 ft/s in h_dot, 0.68 ft
+    # of altitude error, more than the envelope's 0.6 ft, against 0.031 ft/s and 0.10 ft at
+    # 20 rad/s; the smallest of 8, 12, 20, 30 rad/s with the most `ok` runs of a 200-run
+    # campaign of the full paper scenario: 4, 5, 7, 7 against 0; docs/pfcc-diagnosis.md §2)
+    observer_omega=[1.652, 20.0, 12.68, 1.387, 1.99],
     cross_weight=1.499,
     elevator_drag_weight=0.06355,
     # near-linear powers of the filters (8), still inside p1 in (1, 1 + eps_p), q1 in
