@@ -8,6 +8,18 @@ import xarray as xr
 from hfvlab.scenarios.load import load_scenario
 
 
+def _study_run(label, t_end, z=1.0, status="left_envelope", **indices):
+    """A StudyRun of the paper case whose z_V = z_h = z (constant) over [0, 1] s, with the
+    row's status, event time, end of metrics and any Table 3 indices."""
+    from hfvlab.analysis.study import StudyRun
+
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    ds = xr.Dataset({"z_V": ("t", np.full_like(t, z)), "z_h": ("t", np.full_like(t, z))},
+                    coords={"t": t})  # fmt: skip
+    row = {"status": status, "event_time": t_end, "t_end": t_end, **indices}
+    return StudyRun("paper", label, ds, row)
+
+
 def test_exogenous_disturbances_are_those_the_engine_applies():
     # (17) integrated alone with the run's noise equals what the closed loop recorded (the
     # Gauss-Markov states do not depend on the plant); independent of the controller
@@ -28,15 +40,9 @@ def test_ordering_over_a_common_span_needs_an_iae():
     """Runs that end before two logged points have no IAE over the common span: the report
     states no ordering there; with a longer common span it orders by the IAE, which for
     z = a (a constant) over [0, T] is |a| T (independent computation)."""
-    from hfvlab.analysis.study import StudyRun, ordering
+    from hfvlab.analysis.study import ordering
 
-    def run(label, t_end, a):
-        t = np.arange(0.0, 1.0 + 1e-9, 0.01)
-        ds = xr.Dataset({"z_V": ("t", np.full_like(t, a)), "z_h": ("t", np.full_like(t, a))},
-                        coords={"t": t})  # fmt: skip
-        row = {"status": "left_envelope", "event_time": t_end, "t_end": t_end}
-        return StudyRun("paper", label, ds, row)
-
+    run = _study_run
     short = [run("pfcc", 0.25, 1.0), run("cicc", 0.0, 2.0), run("ciuc", 0.0, 3.0)]
     lines = ordering(short, "paper")
     assert sum("no ordering" in s for s in lines) == 2
@@ -51,16 +57,11 @@ def test_those_that_flew_the_whole_scenario_are_ordered_over_it():
     """With one controller out early, the two that flew the whole scenario are still ordered
     by the Table 3 indices over the whole run (the rows' own values), with whether PFCC is
     the lowest among them; a controller out early takes no part in that ordering."""
-    from hfvlab.analysis.study import StudyRun, as_bullets, ordering
-
-    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
-    ds = xr.Dataset({"z_V": ("t", np.ones_like(t)), "z_h": ("t", np.ones_like(t))},
-                    coords={"t": t})  # fmt: skip
+    from hfvlab.analysis.study import as_bullets, ordering
 
     def run(label, status, t_end, iae_V, iae_h):
-        row = {"status": status, "event_time": t_end, "t_end": t_end, "iae_V": iae_V,
-               "rmse_V": iae_V, "iae_h": iae_h, "rmse_h": iae_h}  # fmt: skip
-        return StudyRun("paper", label, ds, row)
+        return _study_run(label, t_end, status=status, iae_V=iae_V, rmse_V=iae_V,
+                          iae_h=iae_h, rmse_h=iae_h)  # fmt: skip
 
     runs = [run("pfcc", "ok", 1.0, 2.0, 1.0), run("cicc", "left_envelope", 0.5, 0.1, 0.1),
             run("ciuc", "ok", 1.0, 1.0, 3.0)]  # fmt: skip
