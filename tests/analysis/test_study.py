@@ -79,6 +79,34 @@ def test_those_that_flew_the_whole_scenario_are_ordered_over_it():
     assert not any("among those" in s for s in ordering(runs, "paper"))
 
 
+def test_the_report_describes_the_scenario_it_ran():
+    # the paragraph of choices reads duration, prefilter, noise convention, sinusoids and
+    # uncertainty from the scenario: the values of scenarios/paper.toml, then changed ones
+    from hfvlab.analysis.study import choices_line
+
+    paper = load_scenario("scenarios/paper.toml")
+    line = choices_line(paper)
+    for text in ("duration 300 s", "ω = 0.04 rad/s;", "held over 1 ms",
+                 "deg/s, deg/s, deg/s²", "sinusoids on V̇ and ḣ from 200 s",
+                 "±30 % uncertainty drawn"):  # fmt: skip
+        assert text in line, text
+    other = paper.model_copy(deep=True)
+    other.duration = 120.0
+    other.reference.omega_h = 0.1
+    other.disturbances.gauss_markov.noise_period = 0.01
+    other.disturbances.gauss_markov.scale = {"gamma": 1.0, "alpha": 1.0, "Q": 1.0}
+    other.disturbances.sinusoid.enabled = False
+    other.uncertainty.sample = False
+    line = choices_line(other)
+    for text in ("duration 120 s", "ω = 0.04 rad/s (V), 0.1 rad/s (h)",
+                 "held over 10 ms", "rad/s, rad/s, rad/s²", "the sinusoids off",
+                 "no aerodynamic uncertainty"):  # fmt: skip
+        assert text in line, text
+    assert "300 s" not in line and "1 ms" not in line
+    other.disturbances.gauss_markov.enabled = False
+    assert "Gauss-Markov noise (17) off" in choices_line(other)
+
+
 def test_the_report_names_the_scenarios_own_actuator_reading():
     # the paragraph of choices follows [actuators], not a fixed text
     from hfvlab.analysis.study import choices_line

@@ -222,18 +222,50 @@ def _index_orders(rows: dict, labels, claim: str | None) -> list[str]:
     return out
 
 
+def _units_of_17(scale: dict[str, float]) -> str:
+    """How the scenario reads the angular channels of (17): deg, rad or a named factor."""
+    out = []
+    for k, unit in (("gamma", "/s"), ("alpha", "/s"), ("Q", "/s²")):
+        f = scale.get(k, 1.0)
+        if math.isclose(f, math.pi / 180.0, rel_tol=1e-9):
+            out.append(f"deg{unit}")
+        elif math.isclose(f, 1.0, rel_tol=1e-12):
+            out.append(f"rad{unit}")
+        else:
+            out.append(f"{f:g} rad{unit}")
+    return ", ".join(out)
+
+
 def choices_line(sc: Scenario) -> str:
-    """The report's paragraph of the choices made where the paper is silent, with the
-    scenario's own actuator reading and elevator gains."""
+    """The report's paragraph of the choices made where the paper is silent, read from the
+    scenario itself (duration, prefilter, noise convention, sinusoids, uncertainty,
+    actuators), so that a study of another scenario file is described as it was run."""
     a = sc.actuators
     limits = ("on the positions Φ, δe only (the outputs of (6)-(7), as §5 names them)"
               if a.limits == "positions" else
               "on each command before the fault acts, and on the positions")  # fmt: skip
+    r = sc.reference
+    omega = (f"ω = {r.omega_V:g} rad/s" if r.omega_V == r.omega_h
+             else f"ω = {r.omega_V:g} rad/s (V), {r.omega_h:g} rad/s (h)")  # fmt: skip
+    gm = sc.disturbances.gauss_markov
+    noise = "Gauss-Markov noise (17) off"
+    if gm.enabled:
+        noise = (f"Gauss-Markov noise held over {gm.noise_period * 1e3:g} ms, Δγ, Δα, ΔQ in "
+                 f"{_units_of_17(gm.scale)}")  # fmt: skip
+    sn = sc.disturbances.sinusoid
+    sinus = (f"the sinusoids on V̇ and ḣ from {sn.t_start:g} s" if sn.enabled
+             else "the sinusoids off")  # fmt: skip
+    u = sc.uncertainty
+    if u.sample:
+        unc = f"the ±{u.bound * 100:g} % uncertainty drawn per coefficient from the scenario seed"
+    elif u.sigma:
+        unc = f"fixed uncertainty factors on {len(u.sigma)} coefficient(s)"
+    else:
+        unc = "no aerodynamic uncertainty"
     return (
-        "**Choices where the paper is silent** (all in docs/paper-map.md): duration 300 s; "
-        "the reference prefilter ω³/(s+ω)³, ω = 0.04 rad/s; Gauss-Markov noise held over 1 ms, "
-        "Δγ, Δα, ΔQ in deg/s, deg/s, deg/s²; the sinusoids on V̇ and ḣ; the ±30 % uncertainty "
-        "drawn per coefficient from the scenario seed; the elevator bias in degrees; "
+        "**Choices where the paper is silent** (all in docs/paper-map.md): duration "
+        f"{sc.duration:g} s; the reference prefilter ω³/(s+ω)³, {omega}; {noise}; {sinus}; "
+        f"{unc}; the elevator bias in degrees; "
         f"elevator gains ζ_e1 = {a.zeta_e1:g}, ζ_e2 = {a.zeta_e2:g}; the actuator limits "
         f"{limits}; angles of the envelopes in rad; metrics by the trapezoidal rule on the "
         "logged samples, u̇ by central differences, δe in degrees, every metric up to the "
