@@ -20,12 +20,12 @@ def test_stored_gains_are_the_written_procedure():
     want = fair_gains(PFCC().resolve_params(sc.params_for("pfcc")))
     for name in ("cicc", "ciuc"):
         assert sc.params_for(name) == want
-    # by hand from WORKING_GAINS: k_Q = kappa_Q2 l1 nu^(q-1) = 55.95 * 6/5 * 0.4792^(-0.4)
-    # = 67.14 * 1.342127 = 90.1104; the Q filter at speed 188.6: a1 = (1 + 1) 188.6 = 377.2,
-    # a2 = (0.25 + 0.25) 188.6^2 = 17784.98; the observer bandwidths per channel, as PFCC's
-    assert want["k_Q"] == pytest.approx(90.1104, rel=1e-5)
-    assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((377.2, 17784.98))
-    assert want["observer_omega"] == [1.652, 20.0, 12.68, 1.387, 1.99]
+    # by hand from WORKING_GAINS: k_Q = kappa_Q2 l1 nu^(q-1) = 58.09 * 6/5 * 0.4755^(-0.4)
+    # = 69.708 * 1.346294 = 93.8474; the Q filter at speed 211.6: a1 = (1 + 1) 211.6 = 423.2,
+    # a2 = (0.25 + 0.25) 211.6^2 = 22387.28; the observer bandwidths per channel, as PFCC's
+    assert want["k_Q"] == pytest.approx(93.8474, rel=1e-5)
+    assert (want["a1_Q"], want["a2_Q"]) == pytest.approx((423.2, 22387.28))
+    assert want["observer_omega"] == [2.444, 49.79, 11.07, 1.897, 1.612]
 
 
 def test_cicc_barrier_factor_is_the_gradient_of_the_log_blf():
@@ -114,7 +114,7 @@ def test_conventional_observer_bandwidths_are_checked_and_kept_per_channel(name)
 
     over = ["duration=0.1", f"controller={name}"]
     got = build(load_scenario("scenarios/paper.toml", over)).setup.cparams.obs_omega
-    np.testing.assert_array_equal(got, [1.652, 20.0, 12.68, 1.387, 1.99])  # paper.toml
+    np.testing.assert_array_equal(got, [2.444, 49.79, 11.07, 1.897, 1.612])  # paper.toml
     one = build(load_scenario("scenarios/paper.toml", over + [f"gains.{name}.observer_omega=3"]))
     assert one.setup.cparams.obs_omega.shape == (5,)
     np.testing.assert_array_equal(one.setup.cparams.obs_omega, [3.0] * 5)

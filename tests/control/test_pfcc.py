@@ -59,8 +59,8 @@ def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
     t, z = _working_form_run(["duration=20"] + QUIET)
     late = t > 10.0
     # bound for V: the steady upper side of its envelope, k_{V,H}(inf) = 0.1 ft/s (§5), reached
-    # by 10 s (measured with the working form: |z_V| <= 0.045 ft/s after 10 s, and |z_h|
-    # falling from 0.63 ft at 10 s to 0.15 ft at 20 s: a slow altitude loop, kappa_h2 = 0.0197;
+    # by 10 s (measured with the working form: |z_V| <= 0.052 ft/s after 10 s, and |z_h|
+    # falling from 0.40 ft at 10 s to 0.088 ft at 20 s: a slow altitude loop, kappa_h2 = 0.01835;
     # the envelope of s_h at 10 s is (-1.17, 0.19) ft)
     assert np.max(np.abs(z[late, 0])) < 0.1
     assert np.max(np.abs(z[late, 1])) < 1.0
@@ -75,8 +75,8 @@ def test_working_form_flies_through_the_paper_fault():
     t, z = _working_form_run(["duration=15", "faults.elevator1.t_begin=5",
                               "faults.Phi.t_begin=5"] + QUIET)  # fmt: skip
     after = t > 7.0
-    # measured: after the fault |z_V| <= 0.062 ft/s (the V envelope is (-0.95, 0.22) ft/s
-    # at 15 s) and |z_h| falls from 0.66 ft at 7 s to 0.097 ft at 15 s
+    # measured: after the fault |z_V| <= 0.070 ft/s (the V envelope is (-0.95, 0.22) ft/s
+    # at 15 s) and |z_h| falls from 0.45 ft at 7 s to 0.008 ft at 15 s
     assert np.max(np.abs(z[after, 0])) < 0.2
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 
@@ -88,24 +88,25 @@ def test_working_form_holds_the_altitude_against_the_sinusoid_of_section_5():
 
     Independent computation: the observer's error for d = A sin(W t) is
     E(jW) = (-W^2 + 2 j w W) / (jW + w)^2; with A = 1 ft/s, W = pi/10, the altitude loop far
-    slower than W (0.032 1/s), the altitude error is about A |E| / W: 0.682 ft with the h
-    observer at w = 2.901 rad/s (the working form before this bandwidth; more than the
-    envelope's width of 0.6 ft, and measured: Q at 20.6 s here), 0.100 ft at 20 rad/s."""
-    w_old, w_new, W = 2.901, 20.0, math.pi / 10
+    slower than W (0.030 1/s), the altitude error is about A |E| / W: 0.682 ft with the h
+    observer at w = 2.901 rad/s (the searches' bandwidth on runs that ended before 200 s; more
+    than the envelope's width of 0.6 ft, and measured: Q at 38.7 s here), 0.040 ft at the
+    working form's 49.79 rad/s."""
+    w_old, w_new, W = 2.901, 49.79, math.pi / 10
     amp = lambda w: abs((-(W**2) + 2j * w * W) / (1j * W + w) ** 2) / W
     assert amp(w_old) == pytest.approx(0.682, abs=1e-3)
-    assert amp(w_new) == pytest.approx(0.100, abs=1e-3)
+    assert amp(w_new) == pytest.approx(0.040, abs=1e-3)
     shift = ["disturbances.sinusoid.t_start=10", "faults.elevator1.t_begin=10",
              "faults.Phi.t_begin=10"]  # fmt: skip
     cruise = ["duration=40", "reference.dV=0", "reference.dh=0",
               "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false"]  # fmt: skip
     t, z = _working_form_run(cruise + shift)
     on = t > 20.0  # one whole period of the sinusoid, from half a period after its start
-    # the altitude error's amplitude (half its peak to peak; measured 0.121 ft, about a
-    # standing +0.05 ft) within 50 % of the observer's share: the gamma loop's lag adds a little
+    # the altitude error's amplitude (half its peak to peak; measured 0.046 ft, about a
+    # standing +0.03 ft) within 50 % of the observer's share: the gamma loop's lag adds a little
     half = (z[on, 1].max() - z[on, 1].min()) / 2
     assert 0.5 * amp(w_new) < half < 1.5 * amp(w_new)
-    old = f"gains.pfcc.observer_omega=[1.652,{w_old},12.68,1.387,1.99]"
+    old = f"gains.pfcc.observer_omega=[2.444,{w_old},11.07,1.897,1.612]"
     b = build(load_scenario(PAPER, cruise + shift + [old]))
     _, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "left_envelope"
@@ -116,7 +117,7 @@ def test_pitch_braking_flies_the_start_under_the_uncertainty():
     form leaves the Q envelope within a few hundredths of a second, its pitch rate
     overshooting where the weak nose-down elevator cannot take it back (docs/pfcc-diagnosis.md
     §3-4). With it (the working form) the first 1.5 s keep every envelope (measured: the
-    first event at 17.4 s), and the logged filter input never asks for more nose-up
+    first event at 17.3 s), and the logged filter input never asks for more nose-up
     attack-angle rate than the braking curve allows."""
     import jax
 
@@ -124,14 +125,14 @@ def test_pitch_braking_flies_the_start_under_the_uncertainty():
 
     off = build(load_scenario(PAPER, ["duration=1.5", "gains.pfcc.pitch_braking=false"]))
     _, st = simulate(off.controller, off.config, off.setup)
-    assert status_of(st)["status"] == "left_envelope"  # measured: Q at 0.017 s
+    assert status_of(st)["status"] == "left_envelope"  # measured: Q at 0.019 s
     b = build(load_scenario(PAPER, ["duration=1.5"]))
     recs, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "ok"
     _inside_every_envelope(recs)
     a_down, rate = float(b.setup.cparams.brake[0]), float(b.setup.cparams.brake_rate)
     # the working form's options, in the units of the scenario: rad/s^2 and deg/s
-    assert (a_down, rate) == pytest.approx((0.06558, np.radians(0.00984)), rel=1e-12)
+    assert (a_down, rate) == pytest.approx((0.06759, np.radians(0.00984)), rel=1e-12)
     # the curve, recomputed from the logged states: alpha_dot = Q_in + f_alpha + d_alpha
     x, c = np.asarray(recs["x"]), np.asarray(recs["c"])
     Q_in = np.asarray(recs["diag"]["Q_cmd"])

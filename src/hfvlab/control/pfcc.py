@@ -13,9 +13,9 @@ Two forms, chosen with the parameter ``form``:
     evidence for each, and states plainly how far the working form gets: on this model it
     keeps every envelope over the whole paper scenario with its faults but without the
     aerodynamic uncertainty and disturbances, and with the faults and the sinusoids of §5;
-    with the Gauss-Markov disturbances (17) as well it leaves an envelope after 54 s (noise
-    seed 0 at dt = 1 ms; 162 s at 0.5 ms: its long runs are not resolved in dt), and with the
-    ±30 % uncertainty of seed 0 as well (the full paper scenario) after 17.4 s; 7 of 200
+    with the Gauss-Markov disturbances (17) as well it leaves an envelope after 175-176 s
+    (noise seed 0 at dt = 1, 0.5 and 0.25 ms; 34-45 s with the noise of seeds 1-5), and with
+    the ±30 % uncertainty of seed 0 as well (the full paper scenario) after 17.3 s; 20 of 200
     random draws keep every envelope. It does NOT yet keep every envelope over the whole
     paper scenario.
 
@@ -48,7 +48,7 @@ Two forms, chosen with the parameter ``form``:
       to alpha_d, with the nose-down and nose-up accelerations ``braking_accel``; the
       compensator chi_Q absorbs the cut. On this vehicle the elevator pitches the nose down
       4-12 times more weakly than up, and an unlimited pitch loop overshoots the start under
-      the uncertainty (full paper scenario with the switch off: Q leaves at 0.017 s).
+      the uncertainty (full paper scenario with the switch off: Q leaves at 0.019 s).
     - ``partial_drag_feedforward``: f_V at delta_e* + w (delta_e - delta_e*), w =
       ``elevator_drag_weight``: a share 1 - w of the elevator drag's variation is left to
       the velocity observer instead of being fed through Phi at once, which breaks part of
@@ -170,22 +170,27 @@ WORKING_GAINS = dict(
     # flight-path ~4, a slow altitude loop), then with pitch_braking and
     # partial_drag_feedforward on, scored on 30- to 120-s runs of the full paper scenario
     # (uncertainty seeds 0, 2-7), the quiet one with the fault at 5 s and the disturbed one
-    # (noise seeds 0-3). The loops now (slope kappa_2 l1 nu^(q-1) = 1.61 kappa_2 at Z = 0):
-    # Q ~90 rad/s, V ~21, gamma ~5.2, alpha ~2.4, h ~0.032 1/s
-    kappa_V1=0.1308, kappa_V2=12.81, kappa_h1=0.2123, kappa_h2=0.01972,
-    kappa_gamma1=0.02761, kappa_gamma2=3.256, kappa_alpha1=2.982, kappa_alpha2=1.472,
-    kappa_Q1=0.894, kappa_Q2=55.95, sigma_x=32.0, eps=0.1627, nu=0.4792,
-    filter_speed_gamma=1.378, filter_speed_alpha=300.0, filter_speed_Q=188.6,
-    c1_gamma=1.55, c1_alpha=1.18, c1_Q=1.07,
+    # (noise seeds 0-3), last on 300-s runs (the full scenario, seeds 0, 2, 4, 7; the
+    # disturbed one, noise seeds 0-3; the quiet one; the faults and sinusoids alone; the
+    # plants of seeds 0 and 7 without (17)): 21 of 200 draws of the full scenario keep every
+    # envelope, against 7 before (docs/pfcc-diagnosis.md §3, "A search on 300-s runs"). The
+    # loops now (slope kappa_2 l1 nu^(q-1) = 1.61 kappa_2 at Z = 0): Q ~94 rad/s, V ~18,
+    # gamma ~7.7, alpha ~2.6, h ~0.030 1/s
+    kappa_V1=0.1711, kappa_V2=11.05, kappa_h1=0.2587, kappa_h2=0.01835,
+    kappa_gamma1=0.02353, kappa_gamma2=4.775, kappa_alpha1=2.227, kappa_alpha2=1.633,
+    kappa_Q1=0.6084, kappa_Q2=58.09, sigma_x=17.41, eps=0.188, nu=0.4755,
+    filter_speed_gamma=2.243, filter_speed_alpha=154.6, filter_speed_Q=211.6,
+    c1_gamma=0.808, c1_alpha=0.6245, c1_Q=0.781,
     # one observer bandwidth per channel (V, h, gamma, alpha, Q) [rad/s]: the flight-path
     # channel's fast, to cancel Delta_gamma of (17) before it reaches the altitude; the
-    # altitude channel's at 20 rad/s (the searches' 2.901 never met the sinusoid of §5, which
-    # starts at 200 s: its h_dot term sin(pi t / 10) then leaves 0.21 ft/s in h_dot, 0.68 ft
-    # of altitude error, more than the envelope's 0.6 ft, against 0.031 ft/s and 0.10 ft at
-    # 20 rad/s; the smallest of 8, 12, 20, 30 rad/s with the most `ok` runs of a 200-run
-    # campaign of the full paper scenario: 4, 5, 7, 7 against 0; docs/pfcc-diagnosis.md §2)
-    observer_omega=[1.652, 20.0, 12.68, 1.387, 1.99],
-    cross_weight=1.499,
+    # altitude channel's fast enough for the sinusoid of §5, which starts at 200 s (the
+    # searches on shorter runs never met it: at their 2.901 rad/s its h_dot term
+    # sin(pi t / 10) leaves 0.21 ft/s in h_dot, 0.68 ft of altitude error, more than the
+    # envelope's 0.6 ft; at 20 rad/s, the smallest of 8, 12, 20, 30 rad/s with the most `ok`
+    # runs of a 200-run campaign, 0.10 ft; the search on 300-s runs went on from 20 to 49.79
+    # rad/s, 0.041 ft; docs/pfcc-diagnosis.md §2)
+    observer_omega=[2.444, 49.79, 11.07, 1.897, 1.612],
+    cross_weight=1.206,
     elevator_drag_weight=0.06355,
     # near-linear powers of the filters (8), still inside p1 in (1, 1 + eps_p), q1 in
     # (1 - eps_q, 1): with §5's p1 = 1.1, q1 = 0.9 at 80 times §5's speed the filters drive
@@ -211,7 +216,7 @@ WORKING_OPTIONS = dict(
     # 0.2-0.3 nose down and 1.3 nose up at the start on seed 0's plant, 0.11 nose down after
     # the fault; the search chose a cautious nose-down value) and the largest rate of
     # alpha_d the limit follows [deg/s]
-    braking_accel=[0.06558, 5.585],
+    braking_accel=[0.06759, 10.22],
     braking_target_rate_deg_s=0.00984,
 )
 
