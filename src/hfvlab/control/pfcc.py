@@ -172,7 +172,7 @@ WORKING_GAINS = dict(
     # (uncertainty seeds 0, 2-7), the quiet one with the fault at 5 s and the disturbed one
     # (noise seeds 0-3), last on 300-s runs (the full scenario, seeds 0, 2, 4, 7; the
     # disturbed one, noise seeds 0-3; the quiet one; the faults and sinusoids alone; the
-    # plants of seeds 0 and 7 without (17)): 21 of 200 draws of the full scenario keep every
+    # plants of seeds 0 and 7 without (17)): 20 of 200 draws of the full scenario keep every
     # envelope, against 7 before (docs/pfcc-diagnosis.md §3, "A search on 300-s runs"). The
     # loops now (slope kappa_2 l1 nu^(q-1) = 1.61 kappa_2 at Z = 0): Q ~94 rad/s, V ~18,
     # gamma ~7.7, alpha ~2.6, h ~0.030 1/s
@@ -188,7 +188,7 @@ WORKING_GAINS = dict(
     # sin(pi t / 10) leaves 0.21 ft/s in h_dot, 0.68 ft of altitude error, more than the
     # envelope's 0.6 ft; at 20 rad/s, the smallest of 8, 12, 20, 30 rad/s with the most `ok`
     # runs of a 200-run campaign, 0.10 ft; the search on 300-s runs went on from 20 to 49.79
-    # rad/s, 0.041 ft; docs/pfcc-diagnosis.md §2)
+    # rad/s, 0.040 ft; docs/pfcc-diagnosis.md §2)
     observer_omega=[2.444, 49.79, 11.07, 1.897, 1.612],
     cross_weight=1.206,
     elevator_drag_weight=0.06355,
