@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hfvlab.cli import app
-from hfvlab.control.pfcc import PAPER_GAINS, PFCC, SWITCHES
+from hfvlab.control.pfcc import PAPER_GAINS, PFCC, SWITCHES, WORKING_GAINS
 from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
@@ -106,7 +106,10 @@ def test_working_form_holds_the_altitude_against_the_sinusoid_of_section_5():
     # standing +0.03 ft) within 50 % of the observer's share: the gamma loop's lag adds a little
     half = (z[on, 1].max() - z[on, 1].min()) / 2
     assert 0.5 * amp(w_new) < half < 1.5 * amp(w_new)
-    old = f"gains.pfcc.observer_omega=[2.444,{w_old},11.07,1.897,1.612]"
+    # the working bandwidths with only the altitude channel's set back to w_old
+    omegas = list(WORKING_GAINS["observer_omega"])
+    omegas[1] = w_old
+    old = f"gains.pfcc.observer_omega=[{','.join(map(str, omegas))}]"
     b = build(load_scenario(PAPER, cruise + shift + [old]))
     _, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "left_envelope"
