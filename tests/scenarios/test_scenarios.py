@@ -37,6 +37,8 @@ BAD = [
         "Remark 1",
     ),
     ("[initial]\nV = 7750.0\n", "initial.V", "outside the envelope"),
+    ("[uncertainty]\nsample = true\nsigma_all = 0.3\n", "uncertainty", "choose one"),
+    ("[uncertainty]\nsigma_all = -1.0\n", "uncertainty", "must be above -1"),
 ]
 
 
@@ -134,3 +136,26 @@ def test_a_restricted_draw_keeps_each_coefficients_value():
                                 "uncertainty.sigma={CM_de = 0.1}"])  # fmt: skip
     got = uncertainty_sigma(sub, scenario_keys(sub)[1])
     assert got == {"CD_a": drawn["CD_a"], "CM_de": 0.1, "CT_0": drawn["CT_0"]}
+
+
+def test_a_corner_of_the_box_scales_every_coefficient_alike():
+    # Expected values from C_i = C_i*(1 + sigma_i) of §5 with one sigma for all: every
+    # coefficient of the plant is 1.3 times (0.6 for the one named in `sigma`) the nominal,
+    # and the nominal ganging k_ec = -C_L^de*/C_L^dc* still cancels the plant's elevator
+    # lift, C_L^de + k_ec C_L^dc = 1.3 (C_L^de* + k_ec C_L^dc*) = 0 (docs/robustness.md).
+    import numpy as np
+
+    from hfvlab.scenarios.build import perturbed_plant, scenario_keys
+    from hfvlab.vehicle.parameters import COEFFICIENT_NAMES, VEHICLES
+
+    paper = ROOT / "scenarios" / "paper.toml"
+    sc = load_scenario(paper, ["uncertainty.sample=false", "uncertainty.sigma_all=0.3",
+                               "uncertainty.sigma={CM_de = -0.4}"])  # fmt: skip
+    nominal = VEHICLES[sc.vehicle]()
+    plant, sigma = perturbed_plant(sc, nominal, scenario_keys(sc)[1])
+    assert sigma == {n: (-0.4 if n == "CM_de" else 0.3) for n in COEFFICIENT_NAMES}
+    for n in COEFFICIENT_NAMES:
+        want = np.asarray(getattr(nominal, n)) * (0.6 if n == "CM_de" else 1.3)
+        np.testing.assert_allclose(np.asarray(getattr(plant, n)), want, rtol=1e-15)
+    residual = float(plant.CL_de + plant.k_ec * plant.CL_dc)
+    assert abs(residual) < 1e-15 * abs(float(plant.CL_de))

@@ -258,6 +258,10 @@ def choices_line(sc: Scenario) -> str:
     u = sc.uncertainty
     if u.sample:
         unc = f"the ±{u.bound * 100:g} % uncertainty drawn per coefficient from the scenario seed"
+    elif u.sigma_all is not None:
+        unc = f"every aerodynamic coefficient at {u.sigma_all * 100:+g} % (a corner of the box)"
+        if u.sigma:
+            unc += f", {len(u.sigma)} of them at their own fixed factors"
     elif u.sigma:
         unc = f"fixed uncertainty factors on {len(u.sigma)} coefficient(s)"
     else:

@@ -70,7 +70,8 @@ def envelopes(sc: Scenario) -> Envelopes:
 
 
 def uncertainty_sigma(sc: Scenario, key) -> dict:
-    """sigma_i applied to the plant: the fixed ones, plus sampled ones if ``sample``.
+    """sigma_i applied to the plant: the fixed ones (``sigma`` by name, then ``sigma_all`` for
+    every other coefficient), plus sampled ones if ``sample``.
 
     The seed draws every coefficient of ``COEFFICIENT_NAMES``, and ``coefficients`` chooses
     which of those draws are applied: a coefficient's sigma_i does not depend on which others
@@ -78,6 +79,11 @@ def uncertainty_sigma(sc: Scenario, key) -> dict:
     ones, say) to see what that group does on its own.
     """
     sig = dict(sc.uncertainty.sigma)
+    if sc.uncertainty.sigma_all is not None:
+        # a corner of the box: every coefficient scaled alike, so that ratios such as the
+        # ganging's C_L^de / C_L^dc keep their nominal values
+        for n in COEFFICIENT_NAMES:
+            sig.setdefault(n, float(sc.uncertainty.sigma_all))
     if sc.uncertainty.sample:
         vals = np.asarray(sample_uncertainty(key, COEFFICIENT_NAMES, sc.uncertainty.bound))
         drawn = dict(zip(COEFFICIENT_NAMES, vals, strict=True))

@@ -155,6 +155,12 @@ class Uncertainty(Strict):
     """C_i = C_i*(1 + sigma_i) on the plant (§5): fixed values, or sampled per run."""
 
     sigma: dict[str, float] = Field(default_factory=dict, description="fixed sigma_i by name")
+    sigma_all: float | None = Field(
+        None,
+        description="one fixed sigma for every coefficient not named in `sigma`: a corner of "
+        "the +-bound box, every coefficient scaled alike (the canard ganging then still "
+        "cancels the elevator lift); not with `sample`",
+    )
     sample: bool = Field(False, description="draw sigma_i ~ U(-bound, bound) from the seed")
     bound: float = Field(0.3, ge=0, le=1, description="sampling bound")
     coefficients: list[str] | Literal["all"] = Field(
@@ -180,6 +186,14 @@ class Uncertainty(Strict):
         for k, v in self.sigma.items():
             if not -1.0 < v < 10.0:
                 raise ValueError(f"sigma[{k}] = {v} must be above -1")
+        if self.sigma_all is not None:
+            if not -1.0 < self.sigma_all < 10.0:
+                raise ValueError(f"sigma_all = {self.sigma_all} must be above -1")
+            if self.sample:
+                raise ValueError(
+                    "sigma_all and sample = true both set the coefficients not named in "
+                    "sigma; choose one"
+                )
         return self
 
 
