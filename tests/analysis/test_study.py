@@ -106,9 +106,9 @@ def test_the_report_describes_the_scenario_it_ran():
     other.disturbances.gauss_markov.enabled = False
     assert "Gauss-Markov noise (17) off" in choices_line(other)
     other.uncertainty.sigma_all = -0.15
-    assert "every aerodynamic coefficient at -15 % (a corner of the box)" in choices_line(other)
+    assert "every aerodynamic coefficient scaled alike, σ = -15 %" in choices_line(other)
     other.uncertainty.sigma = {"CM_de": 0.1}
-    assert "-15 % (a corner of the box), 1 of them at their own" in choices_line(other)
+    assert "σ = -15 %, 1 of them at their own fixed factors" in choices_line(other)
 
 
 def test_the_report_names_the_scenarios_own_actuator_reading():

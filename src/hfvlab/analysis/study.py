@@ -259,7 +259,7 @@ def choices_line(sc: Scenario) -> str:
     if u.sample:
         unc = f"the ±{u.bound * 100:g} % uncertainty drawn per coefficient from the scenario seed"
     elif u.sigma_all is not None:
-        unc = f"every aerodynamic coefficient at {u.sigma_all * 100:+g} % (a corner of the box)"
+        unc = f"every aerodynamic coefficient scaled alike, σ = {u.sigma_all * 100:+g} %"
         if u.sigma:
             unc += f", {len(u.sigma)} of them at their own fixed factors"
     elif u.sigma:

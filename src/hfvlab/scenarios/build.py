@@ -80,8 +80,8 @@ def uncertainty_sigma(sc: Scenario, key) -> dict:
     """
     sig = dict(sc.uncertainty.sigma)
     if sc.uncertainty.sigma_all is not None:
-        # a corner of the box: every coefficient scaled alike, so that ratios such as the
-        # ganging's C_L^de / C_L^dc keep their nominal values
+        # every coefficient scaled alike (the diagonal of the box), so that ratios such as
+        # the ganging's C_L^de / C_L^dc keep their nominal values
         for n in COEFFICIENT_NAMES:
             sig.setdefault(n, float(sc.uncertainty.sigma_all))
     if sc.uncertainty.sample:

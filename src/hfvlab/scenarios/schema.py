@@ -157,9 +157,9 @@ class Uncertainty(Strict):
     sigma: dict[str, float] = Field(default_factory=dict, description="fixed sigma_i by name")
     sigma_all: float | None = Field(
         None,
-        description="one fixed sigma for every coefficient not named in `sigma`: a corner of "
-        "the +-bound box, every coefficient scaled alike (the canard ganging then still "
-        "cancels the elevator lift); not with `sample`",
+        description="one fixed sigma for every coefficient not named in `sigma`: every "
+        "coefficient scaled alike (at +-bound a corner of the box), so that the nominal canard "
+        "ganging still cancels the elevator lift; not with `sample`",
     )
     sample: bool = Field(False, description="draw sigma_i ~ U(-bound, bound) from the seed")
     bound: float = Field(0.3, ge=0, le=1, description="sampling bound")
