@@ -146,12 +146,12 @@ def test_a_corner_of_the_box_scales_every_coefficient_alike():
     import numpy as np
 
     from hfvlab.scenarios.build import perturbed_plant, scenario_keys
-    from hfvlab.vehicle.parameters import COEFFICIENT_NAMES, VEHICLES
+    from hfvlab.vehicle.parameters import COEFFICIENT_NAMES, get_vehicle
 
     paper = ROOT / "scenarios" / "paper.toml"
     sc = load_scenario(paper, ["uncertainty.sample=false", "uncertainty.sigma_all=0.3",
                                "uncertainty.sigma={CM_de = -0.4}"])  # fmt: skip
-    nominal = VEHICLES[sc.vehicle]()
+    nominal = get_vehicle(sc.vehicle)
     plant, sigma = perturbed_plant(sc, nominal, scenario_keys(sc)[1])
     assert sigma == {n: (-0.4 if n == "CM_de" else 0.3) for n in COEFFICIENT_NAMES}
     for n in COEFFICIENT_NAMES:

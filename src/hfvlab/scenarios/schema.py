@@ -183,17 +183,17 @@ class Uncertainty(Strict):
         bad = sorted(set(names) - set(COEFFICIENT_NAMES))
         if bad:
             raise ValueError(f"unknown coefficient(s) {', '.join(bad)}")
-        for k, v in self.sigma.items():
-            if not -1.0 < v < 10.0:
-                raise ValueError(f"sigma[{k}] = {v} must be above -1")
+        fixed = {f"sigma[{k}]": v for k, v in self.sigma.items()}
         if self.sigma_all is not None:
-            if not -1.0 < self.sigma_all < 10.0:
-                raise ValueError(f"sigma_all = {self.sigma_all} must be above -1")
-            if self.sample:
-                raise ValueError(
-                    "sigma_all and sample = true both set the coefficients not named in "
-                    "sigma; choose one"
-                )
+            fixed["sigma_all"] = self.sigma_all
+        for label, v in fixed.items():
+            if not -1.0 < v < 10.0:
+                raise ValueError(f"{label} = {v} must be above -1")
+        if self.sigma_all is not None and self.sample:
+            raise ValueError(
+                "sigma_all and sample = true both set the coefficients not named in sigma; "
+                "choose one"
+            )
         return self
 
 
