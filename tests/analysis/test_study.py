@@ -79,6 +79,23 @@ def test_those_that_flew_the_whole_scenario_are_ordered_over_it():
     assert not any("among those" in s for s in ordering(runs, "paper"))
 
 
+def test_the_report_points_to_why_a_baseline_ended_early():
+    from hfvlab.analysis.study import baseline_note
+
+    def run(label, status):
+        return _study_run(label, 1.0, status=status)
+
+    both = [run("pfcc", "ok"), run("cicc", "left_envelope"), run("ciuc", "constraint_violated")]
+    assert baseline_note(both, "paper") == [
+        'Why cicc and ciuc end early on this model, and how far other starts take them: '
+        'docs/cicc.md, "On the full paper scenario".']  # fmt: skip
+    one = [run("pfcc", "ok"), run("cicc", "left_envelope"), run("ciuc", "ok")]
+    assert baseline_note(one, "paper")[0].startswith("Why cicc ends early")
+    assert baseline_note([run("pfcc", "left_envelope"), run("cicc", "ok"), run("ciuc", "ok")],
+                         "paper") == []  # fmt: skip
+    assert baseline_note(both, "quiet") == []  # no runs of that case
+
+
 def test_the_report_describes_the_scenario_it_ran():
     # the paragraph of choices reads duration, prefilter, noise convention, sinusoids and
     # uncertainty from the scenario: the values of scenarios/paper.toml, then changed ones
@@ -121,3 +138,12 @@ def test_the_report_names_the_scenarios_own_actuator_reading():
     cmd = choices_line(Scenario.model_validate({"actuators": act}))
     assert "limits on the positions Φ, δe only" in pos and "ζ_e1 = 0.5, ζ_e2 = 0.5" in pos
     assert "on each command before the fault acts" in cmd and "ζ_e1 = 0.4, ζ_e2 = 0.6" in cmd
+
+
+def test_fig5_marks_the_indices_a_short_run_does_not_define():
+    # a baseline out within a logged step has NaN indices: Fig. 5 writes "n/a" at exactly
+    # those bars (positions in the order of the controllers)
+    from hfvlab.analysis.study_plots import missing_bars
+
+    assert missing_bars([56.8, float("nan"), float("nan")]) == [1, 2]
+    assert missing_bars([1.0, 0.0, 2.5]) == []

@@ -51,9 +51,10 @@ def test_64_run_campaign_equals_the_runs_one_at_a_time(tmp_path):
 def test_stopping_a_batch_at_its_events_leaves_the_rows_unchanged(tmp_path):
     """montecarlo.stop_at_event (the default) ends a batch once each run in it has had its
     first event; the rows use metrics up to that event, so they equal those of runs flown
-    to the end. Master seed 5: PFCC leaves an envelope within a second on runs 0, 1 and 3, so
-    the first batch ends early and the second flies on with run 2 (measured)."""
-    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=5, batch=2)
+    to the end. Master seed 2: PFCC leaves an envelope within a second on runs 0 and 1
+    (0.943 s, 0.134 s), so the first batch ends early, and the second flies on with runs 2
+    and 3 to the end (measured)."""
+    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=2, batch=2)
     rows = {}
     for stop in (True, False):
         sc = short("duration=3.0", f"montecarlo.stop_at_event={str(stop).lower()}")

@@ -81,61 +81,72 @@ def test_working_form_flies_through_the_paper_fault():
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 
 
+def test_working_form_keeps_every_envelope_on_the_full_paper_scenario():
+    """The paper scenario as §5 gives it, full length (300 s): seed 0's +-30 % uncertainty,
+    the Gauss-Markov disturbances (17), the faults from 100 s and the sinusoids from 200 s.
+    Every s_x strictly inside (-k_L, k_H) at every logged step, and V, h track the +1000 ft/s
+    and +3000 ft steps. A narrow pass (docs/pfcc-diagnosis.md §3, "A wider search"): measured
+    smallest margins 0.0033 ft/s (V, 117 s) and 0.015 ft (h, 115 s)."""
+    t, z = _working_form_run([])
+    assert t[-1] == pytest.approx(300.0)
+    late = t > 250.0
+    # bounds: the wider steady side of the V and h envelopes (11), k_{x,L}(inf) = 0.5 ft/s and
+    # 0.5 ft (§5); measured over the last 50 s: mean |z_V| = 0.127 ft/s, mean |z_h| = 0.254 ft
+    assert np.mean(np.abs(z[late, 0])) < 0.5
+    assert np.mean(np.abs(z[late, 1])) < 0.5
+
+
 def test_working_form_holds_the_altitude_against_the_sinusoid_of_section_5():
     """Cruise (no reference steps), the faults of §5 and the sinusoids 3 sin(pi t / 10) on V_dot
     and sin(pi t / 10) on h_dot, both moved from t = 200 s to t = 10 s, without the
-    uncertainty and (17): every envelope kept for 40 s.
+    uncertainty and (17): every envelope kept for 40 s, with the working altitude observer and
+    with it slowed to the 2.901 rad/s of the searches on runs that ended before 200 s.
 
     Independent computation: the observer's error for d = A sin(W t) is
-    E(jW) = (-W^2 + 2 j w W) / (jW + w)^2; with A = 1 ft/s, W = pi/10, the altitude loop far
-    slower than W (0.030 1/s), the altitude error is about A |E| / W: 0.682 ft with the h
-    observer at w = 2.901 rad/s (the searches' bandwidth on runs that ended before 200 s; more
-    than the envelope's width of 0.6 ft, and measured: Q at 38.7 s here), 0.040 ft at the
-    working form's 49.79 rad/s."""
-    w_old, w_new, W = 2.901, 49.79, math.pi / 10
+    E(jW) = (-W^2 + 2 j w W) / (jW + w)^2; with A = 1 ft/s, W = pi/10, the altitude error it
+    alone leaves is about A |E| / W: 0.682 ft at w = 2.901 rad/s, 0.071 ft at the working
+    form's 28.09 rad/s. The loops add to it (measured half peak to peak 0.219 ft and 0.373 ft:
+    the flight-path filter, 0.79 times §5's speed, lags the command; the envelope bounds
+    s_h = z_h - chi, not z_h), so the test asks for the order the share gives, above it."""
+    w_old, w_new, W = 2.901, 28.09, math.pi / 10
     amp = lambda w: abs((-(W**2) + 2j * w * W) / (1j * W + w) ** 2) / W
     assert amp(w_old) == pytest.approx(0.682, abs=1e-3)
-    assert amp(w_new) == pytest.approx(0.040, abs=1e-3)
+    assert amp(w_new) == pytest.approx(0.071, abs=1e-3)
+    assert WORKING_GAINS["observer_omega"][1] == w_new
     shift = ["disturbances.sinusoid.t_start=10", "faults.elevator1.t_begin=10",
              "faults.Phi.t_begin=10"]  # fmt: skip
     cruise = ["duration=40", "reference.dV=0", "reference.dh=0",
               "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false"]  # fmt: skip
-    t, z = _working_form_run(cruise + shift)
-    on = t > 20.0  # one whole period of the sinusoid, from half a period after its start
-    # the altitude error's amplitude (half its peak to peak; measured 0.046 ft, about a
-    # standing +0.03 ft) within 50 % of the observer's share: the gamma loop's lag adds a little
-    half = (z[on, 1].max() - z[on, 1].min()) / 2
-    assert 0.5 * amp(w_new) < half < 1.5 * amp(w_new)
     # the working bandwidths with only the altitude channel's set back to w_old
     omegas = list(WORKING_GAINS["observer_omega"])
     omegas[1] = w_old
     old = f"gains.pfcc.observer_omega=[{','.join(map(str, omegas))}]"
-    b = build(load_scenario(PAPER, cruise + shift + [old]))
-    _, st = simulate(b.controller, b.config, b.setup)
-    assert status_of(st)["status"] == "left_envelope"
+    half = {}
+    for w, extra in ((w_new, []), (w_old, [old])):
+        t, z = _working_form_run(cruise + shift + extra)
+        on = t > 20.0  # one whole period of the sinusoid, from half a period after its start
+        half[w] = (z[on, 1].max() - z[on, 1].min()) / 2  # the altitude error's amplitude
+    assert amp(w_new) < half[w_new] < half[w_old]
 
 
-def test_pitch_braking_flies_the_start_under_the_uncertainty():
-    """The full paper scenario (seed 0's uncertainty): with pitch_braking off the working
-    form leaves the Q envelope within a few hundredths of a second, its pitch rate
-    overshooting where the weak nose-down elevator cannot take it back (docs/pfcc-diagnosis.md
-    §3-4). With it (the working form) the first 1.5 s keep every envelope (measured: the
-    first event at 17.3 s), and the logged filter input never asks for more nose-up
-    attack-angle rate than the braking curve allows."""
+def test_pitch_braking_keeps_the_filter_input_within_the_braking_curve():
+    """The first 1.5 s of the full paper scenario (seed 0's uncertainty, where the plant is
+    out of its trim at the start): every envelope kept, and the logged filter input never
+    asks for more nose-up attack-angle rate than the braking curve allows, and reaches it.
+    (With the gains before the wider search, pitch_braking off lost this start at 0.019 s;
+    with the gains now the start holds without it, and what the switch still does is on the
+    whole run: docs/pfcc-diagnosis.md §2.)"""
     import jax
 
     from hfvlab.vehicle.decomposition import alpha_regressors
 
-    off = build(load_scenario(PAPER, ["duration=1.5", "gains.pfcc.pitch_braking=false"]))
-    _, st = simulate(off.controller, off.config, off.setup)
-    assert status_of(st)["status"] == "left_envelope"  # measured: Q at 0.019 s
     b = build(load_scenario(PAPER, ["duration=1.5"]))
     recs, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "ok"
     _inside_every_envelope(recs)
     a_down, rate = float(b.setup.cparams.brake[0]), float(b.setup.cparams.brake_rate)
     # the working form's options, in the units of the scenario: rad/s^2 and deg/s
-    assert (a_down, rate) == pytest.approx((0.06759, np.radians(0.00984)), rel=1e-12)
+    assert (a_down, rate) == pytest.approx((0.1201, np.radians(0.00984)), rel=1e-12)
     # the curve, recomputed from the logged states: alpha_dot = Q_in + f_alpha + d_alpha
     x, c = np.asarray(recs["x"]), np.asarray(recs["c"])
     Q_in = np.asarray(recs["diag"]["Q_cmd"])

@@ -204,6 +204,19 @@ def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
     return out
 
 
+def baseline_note(runs: list[StudyRun], case: str) -> list[str]:
+    """A pointer to the reason, for the comparison controllers that did not fly the case:
+    docs/cicc.md measures why they end where they do on this model and how far other starts
+    take them."""
+    rows = {x.label: x.row for x in runs if x.case == case}
+    early = [c for c in ("cicc", "ciuc") if c in rows and rows[c]["status"] != "ok"]
+    if not early:
+        return []
+    verb = "ends" if len(early) == 1 else "end"
+    return [f"Why {' and '.join(early)} {verb} early on this model, and how far other starts "
+            'take them: docs/cicc.md, "On the full paper scenario".']  # fmt: skip
+
+
 def as_bullets(lines: list[str]) -> list[str]:
     """Markdown list items of :func:`ordering`'s statements (those indented by two spaces
     nested under the one before)."""
@@ -342,7 +355,7 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
             "Does the paper's ordering hold?",
             "",
         ]
-        L += as_bullets(ordering(runs, case))
+        L += as_bullets(ordering(runs, case) + baseline_note(runs, case))
         L += ["", f"![Fig. 3]({figs[case][0].name})", "", f"![Fig. 4]({figs[case][1].name})", "",
               f"![Fig. 5]({figs[case][2].name})", ""]  # fmt: skip
     L += ["## Files", "",

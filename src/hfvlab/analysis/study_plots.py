@@ -137,6 +137,12 @@ def fig4(dss: dict, path, case_note: str):
     return save_atomic(fig, path)
 
 
+def missing_bars(values) -> list[int]:
+    """Positions of the indices that are not defined (NaN: a run too short for them), which
+    Fig. 5 marks "n/a" instead of leaving an empty slot."""
+    return [i for i, v in enumerate(values) if not np.isfinite(v)]
+
+
 def fig5(rows: dict, path, case_note: str):
     """IAE, RMSE and MACA per controller (bars), with the span each was taken over."""
     from hfvlab.analysis.study import T3, T4
@@ -149,6 +155,8 @@ def fig5(rows: dict, path, case_note: str):
     for ax, k in zip(axes.flat, T3 + T4, strict=True):
         v = [rows[n][k] for n in names]
         ax.bar(names, v, color=[colors_for(names)[n] for n in names])
+        for i in missing_bars(v):
+            ax.text(i, 0.0, "n/a", ha="center", va="bottom", fontsize=8, color="0.4")
         ax.set_title(labels[k], fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         ax.tick_params(axis="x", labelsize=8)
