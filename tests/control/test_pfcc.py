@@ -59,9 +59,9 @@ def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
     t, z = _working_form_run(["duration=20"] + QUIET)
     late = t > 10.0
     # bound for V: the steady upper side of its envelope, k_{V,H}(inf) = 0.1 ft/s (§5), reached
-    # by 10 s (measured with the working form: |z_V| <= 0.052 ft/s after 10 s, and |z_h|
-    # falling from 0.40 ft at 10 s to 0.088 ft at 20 s: a slow altitude loop, kappa_h2 = 0.01835;
-    # the envelope of s_h at 10 s is (-1.17, 0.19) ft)
+    # by 10 s (measured with the working form: |z_V| <= 0.084 ft/s after 10 s, and |z_h|
+    # falling from 0.82 ft at 10 s to 0.42 ft at 20 s: a slow altitude loop, kappa_h2 = 0.01064;
+    # the envelope of s_h at 20 s is (-0.80, 0.14) ft)
     assert np.max(np.abs(z[late, 0])) < 0.1
     assert np.max(np.abs(z[late, 1])) < 1.0
     assert abs(z[-1, 1]) < 0.8 * abs(z[np.argmax(late), 1])
@@ -75,8 +75,8 @@ def test_working_form_flies_through_the_paper_fault():
     t, z = _working_form_run(["duration=15", "faults.elevator1.t_begin=5",
                               "faults.Phi.t_begin=5"] + QUIET)  # fmt: skip
     after = t > 7.0
-    # measured: after the fault |z_V| <= 0.070 ft/s (the V envelope is (-0.95, 0.22) ft/s
-    # at 15 s) and |z_h| falls from 0.45 ft at 7 s to 0.008 ft at 15 s
+    # measured: after the fault |z_V| <= 0.115 ft/s (the V envelope is (-0.95, 0.22) ft/s
+    # at 15 s) and |z_h| falls from 0.80 ft at 7 s to 0.35 ft at 15 s
     assert np.max(np.abs(z[after, 0])) < 0.2
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 

@@ -172,7 +172,7 @@ WORKING_GAINS = dict(
     # and 2, the quiet and the disturbed runs: the full paper scenario (seed 0) then keeps
     # every envelope for the 300 s at dt = 1, 0.5 and 0.25 ms, and 32 of 200 draws do,
     # against 20 before (docs/pfcc-diagnosis.md §3, "A wider search"). The loops now (slope
-    # kappa_2 l1 nu^(q-1) = 1.25 kappa_2 at Z = 0): Q ~56 rad/s, V ~9.5, gamma ~4.7,
+    # kappa_2 l1 nu^(q-1) = 1.25 kappa_2 at Z = 0): Q ~56 rad/s, V ~9.6, gamma ~4.7,
     # alpha ~1.5, h ~0.013 1/s
     kappa_V1=0.2059, kappa_V2=7.628, kappa_h1=0.0465, kappa_h2=0.01064,
     kappa_gamma1=0.02576, kappa_gamma2=3.752, kappa_alpha1=3.089, kappa_alpha2=1.178,
