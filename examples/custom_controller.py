@@ -42,7 +42,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hfvlab.control.base import AbstractController, ControlOutput, ScenarioContext, Signals
+from hfvlab.control.base import (
+    AbstractController,
+    ControlOutput,
+    GainRange,
+    ScenarioContext,
+    Signals,
+    log_ranges,
+)
 from hfvlab.control.lqr import BRYSON_MAXIMA, rigid_lq_design
 
 
@@ -78,6 +85,11 @@ class SlidingMode(AbstractController):
             "phi_Phi": 0.01,
             "phi_delta_e_deg": 0.2,  # deg
         }
+
+    def tuning_space(self) -> dict[str, GainRange]:
+        """What ``hfvlab tune`` may search: the reaching law, a decade either side."""
+        keys = ["lambda", "rho_Phi", "rho_delta_e_deg_s", "phi_Phi", "phi_delta_e_deg"]
+        return log_ranges(self.default_params(), keys)
 
     def init(self, ctx: ScenarioContext, params: dict):
         # the LQ design of the built-in LQR controller gives K, and A, B of the linearisation

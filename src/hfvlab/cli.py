@@ -147,7 +147,8 @@ def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = T
 
     import jax
 
-    from hfvlab.scenarios.load import scenario_to_toml
+    from hfvlab.analysis.run_metrics import actuator_limits, summary
+    from hfvlab.scenarios.load import as_flown, scenario_to_toml
     from hfvlab.sim.engine import simulate
     from hfvlab.sim.solution import to_dataset, write_atomic
     from hfvlab.vehicle.parameters import provenance_note
@@ -158,10 +159,14 @@ def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = T
     jax.block_until_ready(recs)
     wall = time.perf_counter() - t0
     ds = to_dataset(
-        recs, st, b.controller, scenario_to_toml(sc),
+        recs, st, b.controller, scenario_to_toml(as_flown(sc, controller)),
         extra_attrs={"vehicle_provenance": provenance_note(sc.vehicle), "wall_time_s": wall,
                      "uncertainty": str(b.uncertainty)},
     )  # fmt: skip
+    q = summary(ds, actuator_limits(sc), sc.acceptance)
+    for k in ("stop_share", "maca_delta_e_dot", "maca_Phi_dot"):
+        ds.attrs[k] = q[k]
+    ds.attrs["clean"] = int(q["clean"])  # netCDF attributes hold no booleans
     path = None
     if out_dir is not None:
         path = write_atomic(ds, Path(out_dir) / f"{b.controller.name}.nc")
@@ -179,22 +184,27 @@ def run(
     """Run one scenario and write OUT/<controller>.nc (xarray Dataset, netCDF)."""
     from rich.console import Console
 
-    from hfvlab.sim.solution import summary
-
     sc = _load(scenario, overrides)
     console = Console(stderr=True)
     with console.status(f"running {scenario} ({sc.duration:g} s simulated)"):
         ds, wall, path = run_one(sc, controller, scenario, out)
-    s = summary(ds)
+    from hfvlab.analysis.run_metrics import actuator_limits, summary
+
+    s = summary(ds, actuator_limits(sc), sc.acceptance)
     extra = ""
     if "envelope_state" in ds.attrs:
         extra += f" ({ds.attrs['envelope_state']} at t = {ds.attrs['envelope_time']:.3f} s)"
     if "diverged_time" in ds.attrs:
         extra += f" (diverged at t = {ds.attrs['diverged_time']:.3f} s)"
-    typer.echo(f"status: {s['status']}{extra}")
+    typer.echo(f"status: {s['status']}{extra}; clean: {'yes' if s['clean'] else 'no'}")
     span = "" if s["status"] == "ok" else f" (up to the first event, 0-{s['t_end']:.3f} s)"
     typer.echo(f"IAE  V = {s['iae_V']:.6g} ft s, h = {s['iae_h']:.6g} ft s{span}")
     typer.echo(f"RMSE V = {s['rmse_V']:.6g} ft/s, h = {s['rmse_h']:.6g} ft{span}")
+    if math.isfinite(s["stop_share"]):
+        typer.echo(f"actuators: at a stop {100 * s['stop_share']:.2f} % of the time; MACA δ̇e "
+                   f"= {s['maca_delta_e_dot']:.4g} deg/s, Φ̇ = {s['maca_Phi_dot']:.4g} 1/s{span}")
+    else:
+        typer.echo(f"actuators: n/a (the run ended within its first samples){span}")
     typer.echo(f"wall time: {wall:.2f} s (compile included); written {path}")
     if plot:
         from hfvlab.analysis.plots import plot_run
@@ -564,7 +574,8 @@ def reproduce(
     for r in runs:
         ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
               if r.row["status"] != "ok" else "")  # fmt: skip
-        typer.echo(f"{r.case:>5} {r.label:<13} {r.row['status']}{ev}")
+        clean = "clean" if r.row["clean"] else "not clean"
+        typer.echo(f"{r.case:>5} {r.label:<13} {r.row['status']}{ev}, {clean}")
     typer.echo(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
 
 
@@ -601,8 +612,9 @@ def compare(
     for r in runs:
         ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
               if r.row["status"] != "ok" else "")  # fmt: skip
-        typer.echo(f"{r.label:<13} {r.row['status']}{ev}; IAE V = {r.row['iae_V']:.4g} ft s, "
-                   f"h = {r.row['iae_h']:.4g} ft s")  # fmt: skip
+        clean = "clean" if r.row["clean"] else "not clean"
+        typer.echo(f"{r.label:<13} {r.row['status']}{ev}, {clean}; IAE V = "
+                   f"{r.row['iae_V']:.4g} ft s, h = {r.row['iae_h']:.4g} ft s")  # fmt: skip
     typer.echo(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
 
 
@@ -673,6 +685,87 @@ def montecarlo(
 
 
 @app.command()
+def tune(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    controller: Annotated[str, typer.Option(help="built-in name or path/to/file.py:Class")] = (
+        "pfcc"
+    ),
+    trials: Annotated[int, typer.Option(help="trials in all (the first: the own gains)")] = 48,
+    draws: Annotated[int, typer.Option(help="training draws K per trial")] = 16,
+    seed: Annotated[int, typer.Option(help="master seed S of the training draws")] = 0,
+    sampler: Annotated[str, typer.Option(help="cmaes, tpe or nsga2")] = "cmaes",
+    generation: Annotated[int, typer.Option(help="trials per generation (0: CMA-ES's)")] = 0,
+    heldout: Annotated[int, typer.Option(help="held-out draws M for the best gains")] = 16,
+    heldout_seed: Annotated[
+        int | None, typer.Option(help="master seed of the held-out draws (default S + 1)")
+    ] = None,
+    batch: Annotated[int, typer.Option(help="runs per vmap batch")] = 8,
+    space: Annotated[
+        str | None, typer.Option(help="TOML file with a [space] table (default: the controller's)")
+    ] = None,
+    storage: Annotated[
+        str | None, typer.Option(help="Optuna storage URL (default: SQLite in DIR)")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="'inline' (default): in this process; 'local': a LocalCluster on "
+            "all cores; or a Dask scheduler address"
+        ),
+    ] = "inline",  # fmt: skip
+    out: Annotated[str, typer.Option(help="output directory")] = "results/tune",
+    resume: Annotated[bool, typer.Option("--resume", help="continue a killed study")] = False,
+    overrides: Overrides = None,
+) -> None:
+    """Tune a controller's gains on K draws (Optuna); writes DIR/gains.toml, trials.csv, report."""
+    import shlex
+    from pathlib import Path
+
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.tune import TuneError, TuneSpec, run_tuning
+
+    sc = _load(scenario, overrides)
+    try:
+        spec = TuneSpec(controller, trials, draws, seed, sampler, generation, batch, heldout,
+                        heldout_seed)  # fmt: skip
+    except TuneError as e:
+        fail(str(e))
+    run0, _ = run_scenario(sc, seed, 0)
+    _build(run0, controller, scenario)  # refuse a broken controller before writing anything
+    command = "hfvlab tune " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+    cols = (TextColumn("[bold]tune"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"),
+            TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())  # fmt: skip
+    with Progress(*cols, transient=False) as bar:
+        task = bar.add_task("runs", total=None)
+
+        def on_progress(done, total):
+            bar.update(task, completed=done, total=total)
+
+        try:
+            res = run_tuning(
+                Path(out), sc, spec, storage=storage,
+                scheduler=None if scheduler == "local" else scheduler, resume=resume,
+                space_file=space, command=command, source=scenario, on_progress=on_progress,
+            )  # fmt: skip
+        except TuneError as e:
+            bar.stop()
+            fail(str(e))
+    ok = sum(r["clean"] for r in res.heldout)
+    typer.echo(f"best: trial {res.best_number}, score {res.best_score:.6g}; held-out: "
+               f"{ok}/{len(res.heldout)} flown cleanly")  # fmt: skip
+    typer.echo(f"written {Path(out) / 'gains.toml'}, trials.csv, report.md")
+
+
+@app.command()
 def replay(
     campaign: Annotated[str, typer.Argument(help="campaign directory")],
     run: Annotated[int, typer.Option("--run", help="run index K")],
@@ -684,9 +777,9 @@ def replay(
 
     import jax
 
+    from hfvlab.analysis.run_metrics import run_row
     from hfvlab.campaign.campaign import CampaignError, load_campaign
     from hfvlab.campaign.execute import simulate_padded
-    from hfvlab.campaign.rows import metrics, status_fields
     from hfvlab.campaign.sampling import run_scenario
     from hfvlab.scenarios.build import build
     from hfvlab.scenarios.load import ScenarioError, scenario_to_toml
@@ -708,8 +801,7 @@ def replay(
     # the campaign's kernel (batch size, stop_at_event): identical numbers
     recs_b, st_b = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
     # the row's own numbers (metrics up to the first event), to compare with runs.csv
-    row = status_fields(st_b, 0)
-    row.update(metrics(recs_b, 0, row["event_time"], sc.montecarlo.settle_time))
+    row = run_row(recs_b, st_b, 0, sc)
     recs, st = jax.tree_util.tree_map(lambda a: a[0], (recs_b, st_b))
     ds = to_dataset(
         recs, st, b.controller, scenario_to_toml(run_sc),
@@ -719,7 +811,8 @@ def replay(
     )  # fmt: skip
     path = write_atomic(ds, Path(out or Path(campaign) / "replay") / f"{b.controller.name}.nc")
     typer.echo(f"run {run} (seed {drawn['seed']}), {name}: status {row['status']}; up to the "
-               f"first event (as runs.csv): IAE V = {row['iae_V']!r}, h = {row['iae_h']!r}; "
+               f"first event (as runs.csv): IAE V = {row['iae_V']!r}, h = {row['iae_h']!r}, "
+               f"clean {row['clean']}; "
                f"written {path}")  # fmt: skip
 
 

@@ -77,8 +77,7 @@ def test_saturated_inputs_names_the_commands_at_their_limit():
 
 def test_the_module_command_linearises_the_working_form_through_its_actuators():
     # `python -m hfvlab.analysis.linearization` builds the working form with MAIN_OVERRIDES
-    # (it once asked for zero_delay_feedback, which the working form's
-    # partial_drag_feedforward refuses); the positions it reads then come from fixed-point
+    # the positions it reads then come from fixed-point
     # passes through the actuators. The working form reads them (f_V at delta_e, f_Q at
     # Phi), so the passes change the Jacobian, and without the uncertainty the loop is stable
     # (docs/pfcc-diagnosis.md §3, "PFCC's own closed loop, linearised")

@@ -12,9 +12,10 @@ from pathlib import Path
 
 import pytest
 
+from hfvlab.analysis.run_metrics import run_row
 from hfvlab.campaign.campaign import INLINE, CampaignError, CampaignSpec, batches, run_campaign
 from hfvlab.campaign.execute import build_runs, simulate_padded
-from hfvlab.campaign.rows import METRIC_COLUMNS, metrics, status_fields
+from hfvlab.campaign.rows import METRIC_COLUMNS
 from hfvlab.scenarios.load import load_scenario, scenario_to_toml
 
 HFVLAB = [sys.executable, "-m", "hfvlab.cli"]
@@ -40,8 +41,7 @@ def test_64_run_campaign_equals_the_runs_one_at_a_time(tmp_path):
     for r in rows:
         _, [(b, _)] = build_runs(toml, "pfcc", [r["run"]], spec.seed)
         recs, st = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
-        alone = {**status_fields(st, 0)}
-        alone.update(metrics(recs, 0, alone["event_time"], sc.montecarlo.settle_time))
+        alone = run_row(recs, st, 0, sc)
         assert alone["status"] == r["status"]
         for m in METRIC_COLUMNS:
             a, c = alone[m], r[m]

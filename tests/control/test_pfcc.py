@@ -43,14 +43,22 @@ def _inside_every_envelope(recs):
         assert np.all((-kL[:, j] < s[:, j]) & (s[:, j] < kH[:, j])), x
 
 
-def _working_form_run(overrides):
+def _working_form_run(overrides, row=False):
     """The working form on the paper scenario with ``overrides``: status ok and every s_x
-    strictly inside (-k_L, k_H) at every logged step; returns t, z."""
+    strictly inside (-k_L, k_H) at every logged step; returns t, z (and with ``row`` the
+    run's campaign row: metrics, stop share, clean flag)."""
+    from hfvlab.analysis.run_metrics import run_row
+
     b = build(load_scenario(PAPER, overrides))
     recs, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "ok"
     _inside_every_envelope(recs)
-    return np.asarray(recs["t"]), np.asarray(recs["z"])
+    out = np.asarray(recs["t"]), np.asarray(recs["z"])
+    if row:
+        one = {k: v[None] for k, v in st.items()}
+        batch = {k: (np.asarray(v)[None] if k != "diag" else v) for k, v in recs.items()}
+        return (*out, run_row(batch, one, 0, b.scenario))
+    return out
 
 
 def test_working_form_keeps_envelopes_and_tracks_on_quiet_paper_scenario():
@@ -87,8 +95,12 @@ def test_working_form_keeps_every_envelope_on_the_full_paper_scenario():
     Every s_x strictly inside (-k_L, k_H) at every logged step, and V, h track the +1000 ft/s
     and +3000 ft steps. A narrow pass (docs/pfcc-diagnosis.md §3, "A wider search"): measured
     smallest margins 0.0033 ft/s (V, 117 s) and 0.015 ft (h, 115 s)."""
-    t, z = _working_form_run([])
+    t, z, row = _working_form_run([], row=True)
     assert t[-1] == pytest.approx(300.0)
+    # it keeps the envelopes by slamming its actuators, so it is not a clean flight: the
+    # [acceptance] defaults are 1 % of the time at a stop and 5 deg/s of MACA of delta_e_dot
+    assert row["status"] == "ok" and row["clean"] is False
+    assert row["stop_share"] > 0.01 and row["maca_delta_e_dot"] > 5.0
     late = t > 250.0
     # bounds: the wider steady side of the V and h envelopes (11), k_{x,L}(inf) = 0.5 ft/s and
     # 0.5 ft (§5); measured over the last 50 s: mean |z_V| = 0.127 ft/s, mean |z_h| = 0.254 ft
@@ -222,7 +234,7 @@ def test_ablation_table(tmp_path):
 
 def test_observer_bandwidth_one_or_per_channel():
     """observer_omega: one value for every channel, or five (V, h, gamma, alpha, Q); any other
-    length, a non-positive value, or an observer order other than 2 and 3 is refused."""
+    length or a non-positive value is refused."""
     sc = load_scenario(PAPER, ["duration=0.1", "gains.pfcc.observer_omega=5"])
     one = build(sc).setup.cparams.obs_omega
     five = build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.observer_omega=[5,5,5,5,5]"]))
@@ -231,9 +243,8 @@ def test_observer_bandwidth_one_or_per_channel():
     np.testing.assert_array_equal(mixed.setup.cparams.obs_omega, [1, 2, 3, 4, 5])
     from hfvlab.scenarios.load import ScenarioError
 
-    for bad in ("gains.pfcc.observer_omega=[5,5]", "gains.pfcc.observer_omega=-1",
-                "gains.pfcc.observer_order=4"):  # fmt: skip
-        with pytest.raises(ScenarioError, match="gains.pfcc: observer_(omega|order) must"):
+    for bad in ("gains.pfcc.observer_omega=[5,5]", "gains.pfcc.observer_omega=-1"):
+        with pytest.raises(ScenarioError, match="gains.pfcc: observer_omega must"):
             build(load_scenario(PAPER, ["duration=0.1", bad]))
 
 
@@ -289,11 +300,9 @@ def test_partial_drag_feedforward_leaves_that_share_of_the_drag_out_of_Phi():
 def test_bad_drag_weight_refused():
     from hfvlab.scenarios.load import ScenarioError
 
-    for bad, msg in (("gains.pfcc.elevator_drag_weight=1.5", "elevator_drag_weight must lie"),
-                     ("gains.pfcc.zero_delay_feedback=true", "exclude each other")):  # fmt: skip
-        with pytest.raises(ScenarioError, match=msg):
-            build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.partial_drag_feedforward=true",
-                                        bad]))  # fmt: skip
+    with pytest.raises(ScenarioError, match="elevator_drag_weight must lie"):
+        build(load_scenario(PAPER, ["duration=0.1", "gains.pfcc.partial_drag_feedforward=true",
+                                    "gains.pfcc.elevator_drag_weight=1.5"]))  # fmt: skip
 
 
 @pytest.mark.parametrize("bad,msg", [
@@ -305,52 +314,6 @@ def test_bad_drag_weight_refused():
 def test_bad_braking_refused(bad, msg):
     from hfvlab.scenarios.load import ScenarioError
 
-    # refused whether pitch_braking is on or not, as the virtual limits
+    # refused whether pitch_braking is on or not
     with pytest.raises(ScenarioError, match=msg):
         build(load_scenario(PAPER, ["duration=0.1", bad]))
-
-
-def _start_output(overrides):
-    """The working form's output at t = 0 of the paper scenario (seed 0's uncertainty)."""
-    from hfvlab.control.base import Signals
-
-    b = build(load_scenario(PAPER, ["duration=0.1"] + overrides), check_initial=False)
-    ctx = b.context
-    sig = Signals(np.asarray(0.0), np.asarray(ctx.x0), ctx.u0[0], ctx.u0[1], ctx.ref0, ctx.env0)
-    return b.controller.compute(sig, b.setup.c0, b.setup.cparams), b
-
-
-def test_virtual_limits_one_number_or_below_and_above():
-    import math
-
-    from hfvlab.control.fixed_time_filter import fixed_time_filter
-    from hfvlab.scenarios.load import ScenarioError
-
-    on = ["gains.pfcc.virtual_limits=true"]
-    # seed 0's plant is out of the nominal trim: at t = 0 the laws ask for a nose-up pitch
-    # rate of about 3.9 deg/s (docs/pfcc-diagnosis.md §3), the gamma and alpha commands are
-    # within their 3-deg limits
-    out, b = _start_output(on + ["gains.pfcc.limit_Q_deg_s=[5.0, 1.0]"])
-    c0, cp = np.asarray(b.setup.c0), b.setup.cparams
-    d = out.diagnostics
-    assert d["Q_cmd"] > math.radians(1.0)
-    state = np.stack([c0[0:6:2], c0[1:6:2]])
-
-    def filters(Q_in):
-        # (8) evaluated directly on the filter states, with the Q filter's input given
-        x_in = np.array([d["gamma_cmd"], d["alpha_cmd"], Q_in])
-        return np.asarray(fixed_time_filter(state, x_in, cp.filt)).T.reshape(-1)
-
-    # 1 deg/s above: the Q filter is fed the limit
-    np.testing.assert_allclose(out.state_dot[:6], filters(math.radians(1.0)), rtol=1e-12)
-    # 5 deg/s above, 1 below: the command passes unchanged
-    out2, _ = _start_output(on + ["gains.pfcc.limit_Q_deg_s=[1.0, 5.0]"])
-    np.testing.assert_allclose(out2.state_dot[:6], filters(d["Q_cmd"]), rtol=1e-12)
-    # one number: the same limit on both sides
-    out3, _ = _start_output(on + ["gains.pfcc.limit_Q_deg_s=1.0"])
-    np.testing.assert_array_equal(out3.state_dot, out.state_dot)
-    # a bad limit is refused whether the limits are on or not
-    for bad, switch in (("[1.0, 2.0, 3.0]", on), ("-1.0", on), ("[0.0, 1.0]", [])):
-        with pytest.raises(ScenarioError, match="limit_Q_deg_s must be a positive number"):
-            build(load_scenario(PAPER, ["duration=0.1", *switch,
-                                        f"gains.pfcc.limit_Q_deg_s={bad}"]))  # fmt: skip

@@ -256,16 +256,14 @@ def main() -> None:
     # the positions the controller reads are those of its own commands (fixed-point
     # passes), because the engine hands it the positions of one step earlier, which a
     # linearisation at one point would hold fixed (the passes give their continuous-time
-    # limit); PFCC's own zero_delay_feedback option would do the same, but the working
-    # form's partial_drag_feedforward excludes it
+    # limit)
     load = lambda extra: build(load_scenario("scenarios/paper.toml", MAIN_OVERRIDES + extra),
                                check_initial=False)  # fmt: skip
     print("PFCC working form, scenarios/paper.toml linearised at t = 0 (chi of (9) pinned at 0,")
     print("linear command filters p1 = q1 = 1); vehicle flexible and canard data ASSUMED")
     print("\nwithout the uncertainty: stationary std of s_x under (17), and as a share of the")
     print("final envelope's nearer edge (its c: 0.1 ft for h)")
-    for label, extra in (("working form", []),
-                         ("observer_order = 3", ["gains.pfcc.observer_order=3"])):  # fmt: skip
+    for label, extra in (("working form", []),):
         b = load(["uncertainty.sample=false"] + extra)
         env = b.setup.envelopes
         near = np.minimum(np.asarray(env.lower)[:, 2], np.asarray(env.upper)[:, 2])

@@ -62,3 +62,53 @@ def before_event(t: np.ndarray, t_event: float) -> np.ndarray:
     keep = t < t_event if math.isfinite(t_event) else np.ones(t.shape, dtype=bool)
     keep[0] = True
     return keep
+
+
+def stop_share(t, positions, lower, upper, band: float = 1e-3) -> float:
+    """(1/T) int 1[any actuator at a stop] dt, by the trapezoidal rule.
+
+    ``positions`` is (n, m): m actuator positions logged at ``t``; ``lower``, ``upper`` are
+    their (m,) limits. An actuator is at a stop when it lies within ``band`` times its span
+    (upper - lower) of either limit.
+    """
+    u = np.atleast_2d(np.asarray(positions, dtype=float).T).T
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    tol = band * (hi - lo)
+    at = np.any((u <= lo + tol) | (u >= hi - tol), axis=1)
+    return maca(t, at.astype(float))
+
+
+def is_clean(kept: bool, stop: float, maca_de_dot: float, maca_Phi_dot: float, acc) -> bool:
+    """A clean flight: every enforced envelope kept, the actuators at a stop at most
+    ``acc.max_stop_share`` of the time, MACA of delta_e_dot [deg/s] and of Phi_dot [1/s] at
+    most ``acc.max_maca_delta_e_dot`` and ``acc.max_maca_Phi_dot`` (``[acceptance]``)."""
+    vals = (stop, maca_de_dot, maca_Phi_dot)
+    if not all(math.isfinite(v) for v in vals):
+        return False
+    return bool(
+        kept
+        and stop <= acc.max_stop_share
+        and maca_de_dot <= acc.max_maca_delta_e_dot
+        and maca_Phi_dot <= acc.max_maca_Phi_dot
+    )
+
+
+def flight_quality(t, Phi, delta1, delta2, delta_e_deg, kept: bool, limits, acc) -> dict:
+    """stop_share, MACA of delta_e_dot [deg/s] and Phi_dot [1/s], and ``clean``.
+
+    ``limits`` = (Phi_min, Phi_max, delta_max [rad]); ``acc`` the ``[acceptance]`` table.
+    """
+    Phi_min, Phi_max, dmax = (float(v) for v in limits)
+    if len(t) <= 2:  # a run ended within its first samples: nothing to measure
+        nan = math.nan
+        return {"stop_share": nan, "maca_delta_e_dot": nan, "maca_Phi_dot": nan, "clean": False}
+    pos = np.stack([np.asarray(Phi), np.asarray(delta1), np.asarray(delta2)], axis=1)
+    stop = stop_share(t, pos, [Phi_min, -dmax, -dmax], [Phi_max, dmax, dmax], acc.stop_band)
+    de_dot = maca_rate(t, delta_e_deg)
+    Phi_dot = maca_rate(t, Phi)
+    return {
+        "stop_share": stop,
+        "maca_delta_e_dot": de_dot,
+        "maca_Phi_dot": Phi_dot,
+        "clean": is_clean(kept, stop, de_dot, Phi_dot, acc),
+    }

@@ -20,7 +20,7 @@ import numpy as np
 
 from hfvlab._io import write_text_atomic
 from hfvlab.analysis.metrics import iae
-from hfvlab.campaign.rows import metrics, status_fields
+from hfvlab.analysis.run_metrics import run_row
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import apply_override, parse_overrides, scenario_to_toml, validate
 from hfvlab.scenarios.schema import Scenario
@@ -105,8 +105,7 @@ def fly(builts, labels: list[tuple[str, str]], exo_for: str | None = None) -> li
     out = []
     for i, ((case, label), b) in enumerate(zip(labels, builts, strict=True)):
         msc = b.scenario
-        row = {"controller": label, **status_fields(st, i)}
-        row.update(metrics(recs, i, row["event_time"], msc.montecarlo.settle_time))
+        row = {"controller": label, **run_row(recs, st, i, msc)}
         ds = to_dataset(recs, st, b.controller, scenario_to_toml(msc), index=i,
                         extra_attrs={"vehicle_provenance": provenance_note(msc.vehicle),
                                      "case": case, "label": label,
@@ -128,7 +127,11 @@ def status_line(name: str, row: dict) -> str:
     ev = (f": {row['event_state'] or 'state'} at t = {row['event_time']:.3f} s"
           if math.isfinite(row["event_time"]) else "")  # fmt: skip
     margins = ", ".join(f"{x} {_f(row['margin_' + x])}" for x in ("V", "h", "gamma", "alpha", "Q"))
-    return f"* {name}: **{row['status']}**{ev}; smallest envelope margins {margins}"
+    clean = "yes" if row.get("clean") else "no"
+    quality = (f"clean: {clean} (at a stop {_f(100 * row['stop_share'], '.3g')} % of the time, "
+               f"MACA δ̇e {_f(row['maca_delta_e_dot'])} deg/s, Φ̇ {_f(row['maca_Phi_dot'])} 1/s)"
+               if "stop_share" in row else "")  # fmt: skip
+    return f"* {name}: **{row['status']}**{ev}; {quality}; smallest envelope margins {margins}"
 
 
 def table_csv(runs: list[StudyRun], case: str, cols, labels=CONTROLLERS) -> str:

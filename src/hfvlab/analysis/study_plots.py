@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hfvlab.analysis.plots import plt, save_atomic
-from hfvlab.sim.solution import first_event_time
+from hfvlab.analysis.run_metrics import first_event_time
 
 COLORS = {"pfcc": "tab:blue", "cicc": "tab:orange", "ciuc": "tab:green",
           "pfcc-printed": "tab:gray"}  # fmt: skip

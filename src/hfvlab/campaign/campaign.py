@@ -159,7 +159,7 @@ def run_campaign(
     if on_progress:
         on_progress(len(rows), total)
 
-    def finished(new_rows):
+    def finished(_, new_rows):
         rows.extend(new_rows)
         write_rows(csv_path, rows, ctrls)
         if on_progress:
@@ -167,23 +167,34 @@ def run_campaign(
 
     if not todo:
         write_rows(csv_path, rows, ctrls)
-    elif scheduler == INLINE:
-        for c, idx in todo:
-            finished(run_batch(toml, c, idx, spec.seed, spec.batch))
     else:
-        from dask.distributed import as_completed
-
-        client, cluster = _client(scheduler)
-        try:
-            futures = [client.submit(run_batch, toml, c, idx, spec.seed, spec.batch, pure=False)
-                       for c, idx in todo]  # fmt: skip
-            for fut in as_completed(futures):
-                finished(fut.result())
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        jobs = [(toml, c, idx, spec.seed, spec.batch) for c, idx in todo]
+        execute(jobs, scheduler, finished)
     return sort_rows(rows, ctrls)
+
+
+def execute(jobs: list[tuple], scheduler: str | None,
+            on_rows: Callable[[int, list[dict]], None]) -> None:  # fmt: skip
+    """Run each job, the arguments of :func:`hfvlab.campaign.execute.run_batch`, and pass
+    (job index, its rows) to ``on_rows`` as it finishes: in this process (``"inline"``, in
+    order), on a LocalCluster of all cores (None), or through the Dask scheduler at an
+    address."""
+    if scheduler == INLINE:
+        for k, job in enumerate(jobs):
+            on_rows(k, run_batch(*job))
+        return
+    from dask.distributed import as_completed
+
+    client, cluster = _client(scheduler)
+    try:
+        futures = [client.submit(run_batch, *job, pure=False) for job in jobs]
+        index = {f.key: k for k, f in enumerate(futures)}
+        for fut in as_completed(futures):
+            on_rows(index[fut.key], fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def load_campaign(out: Path) -> tuple[Scenario, CampaignSpec]:

@@ -13,23 +13,40 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 
+from hfvlab.analysis.run_metrics import run_row
+from hfvlab.control.registry import get_controller
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import validate
 from hfvlab.sim.engine import simulate_batch, stack_setups
 from hfvlab.vehicle.parameters import COEFFICIENT_NAMES
 
-from .rows import metrics, status_fields
 from .sampling import run_scenario
 
 
-def build_runs(scenario_toml: str, controller: str, indices, master: int):
-    """The built runs (``hfvlab.scenarios.build.Built``) and drawn columns of ``indices``."""
+def build_runs(scenario_toml: str, controller: str, indices, master: int, gains=None):
+    """The built runs (``hfvlab.scenarios.build.Built``) and drawn columns of ``indices``.
+
+    ``gains``: None, or one dict per index of gains that replace the controller's own for
+    that run (a tuner's trials); they take precedence over ``[controller.params]``.
+    """
     sc = validate(tomllib.loads(scenario_toml), "scenario.toml")
     out = []
-    for i in indices:
+    name = get_controller(controller).name if gains is not None else None
+    for k, i in enumerate(indices):
         run_sc, drawn = run_scenario(sc, master, i)
+        if gains is not None:
+            run_sc = with_gains(run_sc, name, gains[k])
         out.append((build(run_sc, controller, "scenario.toml", check_initial=False), drawn))
     return sc, out
+
+
+def with_gains(sc, name: str, gains: dict):
+    """``sc`` with ``gains`` laid over ``[gains.NAME]`` and ``[controller.params]``."""
+    table = {**sc.gains.get(name, {}), **gains}
+    ctrl = sc.controller
+    if ctrl.params:
+        ctrl = ctrl.model_copy(update={"params": {**ctrl.params, **gains}})
+    return sc.model_copy(update={"gains": {**sc.gains, name: table}, "controller": ctrl})
 
 
 def simulate_padded(builts, batch: int, stop_at_event: bool = False):
@@ -45,14 +62,15 @@ def simulate_padded(builts, batch: int, stop_at_event: bool = False):
 
 
 def run_batch(scenario_toml: str, controller: str, indices: list[int], master: int,
-              batch: int) -> list[dict]:  # fmt: skip
-    """Run ``indices`` of the campaign with ``controller``; one row dict per run."""
-    sc, runs = build_runs(scenario_toml, controller, indices, master)
+              batch: int, gains: list[dict] | None = None) -> list[dict]:  # fmt: skip
+    """Run ``indices`` of the campaign with ``controller``; one row dict per run.
+
+    ``gains``: optional gains per run (see :func:`build_runs`)."""
+    sc, runs = build_runs(scenario_toml, controller, indices, master, gains)
     recs, st = simulate_padded([b for b, _ in runs], batch, sc.montecarlo.stop_at_event)
     rows = []
     for k, (i, (b, drawn)) in enumerate(zip(indices, runs, strict=True)):
-        row = {"run": int(i), "controller": controller, **status_fields(st, k)}
-        row.update(metrics(recs, k, row["event_time"], sc.montecarlo.settle_time))
+        row = {"run": int(i), "controller": controller, **run_row(recs, st, k, sc)}
         row.update(drawn)
         for c in COEFFICIENT_NAMES:
             row[f"sigma_{c}"] = float(b.uncertainty.get(c, 0.0))

@@ -20,6 +20,7 @@ from .rows import COLUMNS, format_value
 
 TEXT_COLUMNS = ("controller", "status", "event_state", "fault_kind", "fault_actuator")
 INT_COLUMNS = ("run", "seed")
+BOOL_COLUMNS = ("clean",)
 
 
 def parse_row(raw: dict) -> dict:
@@ -29,6 +30,8 @@ def parse_row(raw: dict) -> dict:
             out[k] = v
         elif k in INT_COLUMNS:
             out[k] = int(v)
+        elif k in BOOL_COLUMNS:
+            out[k] = v == "True"
         else:
             out[k] = float(v)
     return out

@@ -42,7 +42,8 @@ def rates(rows: list[dict], controller: str) -> dict:
     viol = sum(r["status"] in ("constraint_violated", "left_envelope") for r in mine)
     div = sum(r["status"] == "diverged" for r in mine)
     ok = sum(r["status"] == "ok" for r in mine)
-    for name, k in (("ok", ok), ("violation", viol), ("diverged", div)):
+    clean = sum(bool(r.get("clean", False)) for r in mine)
+    for name, k in (("ok", ok), ("violation", viol), ("diverged", div), ("clean", clean)):
         out[name] = k
         out[f"{name}_rate"] = k / n if n else math.nan
         out[f"{name}_ci"] = wilson(k, n)
@@ -150,14 +151,16 @@ def write_summary(out: Path, rows: list[dict], spec: CampaignSpec, vehicle: str,
         "",
         "## Outcomes",
         "",
-        "| controller | runs | ok | envelope violated or left (95 % CI) | diverged (95 % CI) |",
-        "|---|---|---|---|---|",
+        "| controller | runs | ok | clean (95 % CI) | envelope violated or left (95 % CI) "
+        "| diverged (95 % CI) |",
+        "|---|---|---|---|---|---|",
     ]
     for c in ctrls:
         r = rates(rows, c)
         ci = lambda n, r=r: f"[{r[n + '_ci'][0]:.3f}, {r[n + '_ci'][1]:.3f}]"
         L.append(
-            f"| {c} | {r['n']} | {r['ok']} | {r['violation']} ({r['violation_rate']:.3f}, "
+            f"| {c} | {r['n']} | {r['ok']} | {r['clean']} ({r['clean_rate']:.3f}, "
+            f"{ci('clean')}) | {r['violation']} ({r['violation_rate']:.3f}, "
             f"{ci('violation')}) | {r['diverged']} ({r['diverged_rate']:.3f}, {ci('diverged')}) |"
         )
     L += ["", "## Metrics (median, 5 % and 95 % quantiles, over runs)", "",
@@ -182,6 +185,9 @@ def write_summary(out: Path, rows: list[dict], spec: CampaignSpec, vehicle: str,
                 f"| {fault} | `hfvlab replay {out} --run {r['run']} --controller {c}` |"
             )
         L.append("")
+    L += ["A run is *clean* when it keeps every envelope with its actuators at a stop at most "
+          "`[acceptance] max_stop_share` of the time and MACA of δ̇e and Φ̇ within "
+          "`[acceptance]` (docs/tuning.md).", ""]  # fmt: skip
     L += ["## What the early failures have in common", "",
           "Spearman rank correlation, per controller, between each drawn quantity and the time "
           "of the run's first event (a run without event counts as its full duration); the "
@@ -196,6 +202,7 @@ def write_summary(out: Path, rows: list[dict], spec: CampaignSpec, vehicle: str,
           "run, controller, seed, status, event_state, event_time, t_end (metrics are "
           "taken up to the first event), IAE/RMSE of V [ft/s] and h [ft], MACA of Phi and "
           f"delta_e [deg] and of their rates, {margins} (smallest distance of s_x to its "
-          "envelope, negative outside), max |z_V|, |z_h| after the settle time, the drawn "
+          "envelope, negative outside), max |z_V|, |z_h| after the settle time, "
+          "stop_share (time share with an actuator at a stop), clean, the drawn "
           "fault, and sigma_<coefficient> of each aerodynamic coefficient.", ""]  # fmt: skip
     return write_text_atomic(out / "summary.md", "\n".join(L) + "\n")

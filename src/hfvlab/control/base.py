@@ -24,6 +24,12 @@ the controller-state derivative, the tracking errors ``z`` and compensated error
 for (V, h, gamma, alpha, Q) (``s = z`` for a controller without compensation), and a dict of
 further diagnostics (fixed keys, scalar values) to log.
 
+``tuning_space() -> dict[str, GainRange]`` (optional)
+    The gains ``hfvlab tune`` searches, each with its range; a rate is searched on a log
+    scale. An element of a list-valued gain is named ``gain.K`` (``observer_omega.0``).
+    Discrete switches are left out, so that every trial compiles the same loop. The default
+    is empty: such a controller is tuned with ``--space FILE``.
+
 Contract: ``compute`` must be traceable by ``jax.jit`` and ``jax.vmap`` (no Python control
 flow on traced values) and return outputs of fixed shapes.
 """
@@ -91,6 +97,40 @@ class ScenarioContext:
     xdot0: Any = None
 
 
+@dataclass(frozen=True)
+class GainRange:
+    """The range a tuner searches for one gain: [low, high], on a log scale if ``log``."""
+
+    low: float
+    high: float
+    log: bool = False
+
+    def __post_init__(self):
+        if not self.low < self.high:
+            raise ControllerError(f"gain range [{self.low}, {self.high}] is empty or inverted")
+        if self.log and self.low <= 0:
+            raise ControllerError(f"a log-scale range needs low > 0 (got {self.low})")
+
+
+def around(value: float, factor: float = 10.0) -> GainRange:
+    """A log-scale range from value / factor to value * factor (a rate about its default)."""
+    v = abs(float(value))
+    return GainRange(v / factor, v * factor, log=True)
+
+
+def log_ranges(params: dict, names, factor: float = 10.0) -> dict[str, GainRange]:
+    """:func:`around` each gain of ``names`` in ``params``; a list-valued gain gives one
+    range per element, named ``gain.K``."""
+    out = {}
+    for n in names:
+        v = params[n]
+        if isinstance(v, list | tuple):
+            out.update({f"{n}.{k}": around(x, factor) for k, x in enumerate(v)})
+        else:
+            out[n] = around(v, factor)
+    return out
+
+
 class _Required:
     """The default of a gain the scenario must give (see :data:`REQUIRED`)."""
 
@@ -122,6 +162,10 @@ class AbstractController(ABC):
 
     @abstractmethod
     def default_params(self) -> dict: ...
+
+    def tuning_space(self) -> dict[str, GainRange]:
+        """The gains a tuner may search and their ranges (none by default)."""
+        return {}
 
     @abstractmethod
     def init(self, ctx: ScenarioContext, params: dict) -> tuple[Any, jnp.ndarray]: ...

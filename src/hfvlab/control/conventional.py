@@ -43,7 +43,14 @@ import jax
 import jax.numpy as jnp
 
 from hfvlab._small import small_dot as _dot
-from hfvlab.control.base import AbstractController, ControllerError, ControlOutput, Signals
+from hfvlab.control.base import (
+    AbstractController,
+    ControllerError,
+    ControlOutput,
+    GainRange,
+    Signals,
+    log_ranges,
+)
 from hfvlab.control.compensator import compensating_dynamics
 from hfvlab.control.fixed_time_filter import FilterGains, fixed_time_filter
 from hfvlab.control.lumped_observer import (
@@ -142,6 +149,14 @@ class ConventionalBackstepping(AbstractController):
             out["adaptation"] = "critical"  # Gamma_x = k_x^2 / 4, or a number for all
             out["sigma_a"] = 0.01
         return out
+
+    def tuning_space(self) -> dict[str, GainRange]:
+        """Loop rates k_x, filter gains a1, a2, compensator gains c and the observer
+        bandwidths, a decade either side of the defaults."""
+        d = self.resolve_params({})
+        names = [f"k_{x}" for x in CHANNELS]
+        names += [f"{k}_{f}" for f in FILTERS for k in ("a1", "a2", "c")]
+        return log_ranges(d, [*names, "observer_omega"])
 
     def init(self, ctx, prm: dict):
         for x in CHANNELS:

@@ -53,8 +53,10 @@ from hfvlab.control.base import (
     AbstractController,
     ControllerError,
     ControlOutput,
+    GainRange,
     ScenarioContext,
     Signals,
+    log_ranges,
 )
 from hfvlab.control.lumped_observer import observer_bandwidths, observer_rhs
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
@@ -179,6 +181,16 @@ class LQDOB(AbstractController):
 
     def default_params(self) -> dict:
         return dict(LQDOB_GAINS)
+
+    def tuning_space(self) -> dict[str, GainRange]:
+        """Every number of :data:`LQDOB_GAINS`, a decade either side of its value; the
+        envelope-centre shares on [0, 2]."""
+        d = self.resolve_params({})
+        names = [k for k, v in LQDOB_GAINS.items() if not isinstance(v, bool)
+                 and not k.startswith("centre_")]  # fmt: skip
+        out = log_ranges(d, names)
+        out.update({k: GainRange(0.0, 2.0) for k in ("centre_V", "centre_h")})
+        return out
 
     def init(self, ctx: ScenarioContext, params: dict):
         A9, B9 = linearize(ctx.nominal, ctx.trim0)

@@ -21,7 +21,14 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from hfvlab.control.base import AbstractController, ControlOutput, ScenarioContext, Signals
+from hfvlab.control.base import (
+    AbstractController,
+    ControlOutput,
+    GainRange,
+    ScenarioContext,
+    Signals,
+    log_ranges,
+)
 from hfvlab.vehicle.trim import linearize
 
 
@@ -79,6 +86,10 @@ class LQR(AbstractController):
 
     def default_params(self) -> dict:
         return dict(BRYSON_MAXIMA)
+
+    def tuning_space(self) -> dict[str, GainRange]:
+        """Bryson's maxima, a decade either side of :data:`BRYSON_MAXIMA`."""
+        return log_ranges(BRYSON_MAXIMA, list(BRYSON_MAXIMA))
 
     def init(self, ctx: ScenarioContext, params: dict):
         K, _, _ = rigid_lq_design(ctx, params)

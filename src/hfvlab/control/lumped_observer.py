@@ -54,24 +54,18 @@ def drift_at_commands(actuate, nominal, x, rv, rq, delta, Phi, zeta_sum):
     return Phi_p, de_p, fV, fQ
 
 
-def observer_rhs(x5, xhat, dhat, model, omega, ddhat=None):
-    """(x_hat_dot, d_hat_dot) (5,) each; with ``ddhat`` (the third-order observer, which also
-    estimates the rate of d_x: poles at -omega three times, l = 3 omega, 3 omega^2, omega^3)
-    also d/dt ddhat."""
+def observer_rhs(x5, xhat, dhat, model, omega):
+    """(x_hat_dot, d_hat_dot) (5,) each: both poles at -omega (l1 = 2 omega, l2 = omega^2)."""
     e = x5 - xhat
-    if ddhat is None:
-        return model + dhat + 2.0 * omega * e, omega**2 * e
-    return model + dhat + 3.0 * omega * e, ddhat + 3.0 * omega**2 * e, omega**3 * e
+    return model + dhat + 2.0 * omega * e, omega**2 * e
 
 
-def observer_derivatives(on: bool, x5, xhat, dhat, omega, model_args, ddhat=None):
-    """(x_hat_dot, d_hat_dot[, ddhat_dot]) of the observer, zeros when it is off (``on`` is
-    static, so an observer that is off costs nothing); ``model_args`` are those of
-    :func:`channel_model`; ``ddhat``: the rate estimates of the third-order observer."""
-    n = 2 if ddhat is None else 3
+def observer_derivatives(on: bool, x5, xhat, dhat, omega, model_args):
+    """(x_hat_dot, d_hat_dot) of the observer, zeros when it is off (``on`` is static, so an
+    observer that is off costs nothing); ``model_args`` are those of :func:`channel_model`."""
     if not on:
-        return (jnp.zeros(5),) * n
-    return observer_rhs(x5, xhat, dhat, channel_model(*model_args), omega, ddhat)
+        return jnp.zeros(5), jnp.zeros(5)
+    return observer_rhs(x5, xhat, dhat, channel_model(*model_args), omega)
 
 
 def observer_bandwidths(omega):

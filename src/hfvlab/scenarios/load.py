@@ -183,3 +183,16 @@ def _dumps(d: dict, prefix: str = "") -> str:
         else:
             out += f"\n\n[{name}]\n" + _dumps(v, f"{name}.")
     return out.strip() + "\n"
+
+
+def as_flown(sc: Scenario, controller: str | None) -> Scenario:
+    """The scenario with ``controller`` (a spec, or None: the scenario's own) as its
+    controller, so that the stored scenario reruns the controller that flew.
+
+    ``[controller.params]`` belong to the scenario's own controller and are dropped when
+    another one flies; every ``[gains.NAME]`` table stays.
+    """
+    if controller is None or controller == sc.controller.name:
+        return sc
+    return sc.model_copy(update={"controller": sc.controller.model_copy(
+        update={"name": controller, "params": {}})})  # fmt: skip

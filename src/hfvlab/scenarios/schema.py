@@ -293,6 +293,33 @@ class MonteCarlo(Strict):
         return self
 
 
+class Acceptance(Strict):
+    """What makes a run a clean flight (the ``clean`` flag of every run and campaign row)."""
+
+    stop_band: float = Field(
+        1e-3, ge=0, lt=0.5,
+        description="an actuator is at a stop within this share of its span from a limit",
+    )  # fmt: skip
+    max_stop_share: float = Field(
+        0.01, ge=0, le=1,
+        description="largest share of the time with any elevator or Phi at a stop",
+    )  # fmt: skip
+    max_maca_delta_e_dot: float = Field(
+        5.0, ge=0, description="largest MACA of delta_e_dot [deg/s]"
+    )
+    max_maca_Phi_dot: float = Field(0.1, ge=0, description="largest MACA of Phi_dot [1/s]")
+
+
+class Tune(Strict):
+    """Weights and scales of the score that ``hfvlab tune`` minimises (docs/tuning.md)."""
+
+    w_survival: float = Field(10.0, ge=0, description="weight of the share not flown")
+    w_tracking: float = Field(1.0, ge=0, description="weight of the tracking terms")
+    w_activity: float = Field(1.0, ge=0, description="weight of the control-activity terms")
+    scale_V: float = Field(0.5, gt=0, description="mean |z_V| that counts as one [ft/s]")
+    scale_h: float = Field(0.5, gt=0, description="mean |z_h| that counts as one [ft]")
+
+
 class ControllerSpec(Strict):
     """``controller = "pfcc"`` or a table ``[controller]`` with ``name`` and ``params``."""
 
@@ -320,6 +347,8 @@ class Scenario(Strict):
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
     envelopes: Envelopes = Field(default_factory=Envelopes)
     montecarlo: MonteCarlo = Field(default_factory=MonteCarlo)
+    acceptance: Acceptance = Field(default_factory=Acceptance)
+    tune: Tune = Field(default_factory=Tune)
     gains: dict[str, dict] = Field(
         default_factory=dict,
         description="gain tables per controller, [gains.NAME]; [controller.params] overrides "

@@ -10,7 +10,6 @@ import xarray as xr
 
 from hfvlab import __version__
 from hfvlab._io import atomic_target
-from hfvlab.analysis.metrics import before_event, envelope_margin, iae, rmse
 from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.sim.engine import STATUS_CODES
 from hfvlab.vehicle.state import STATE_NAMES
@@ -107,25 +106,3 @@ def write_atomic(ds: xr.Dataset, path: Path) -> Path:
     with atomic_target(path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4")
     return Path(path)
-
-
-def first_event_time(ds: xr.Dataset) -> float:
-    """The time of a run's first event (envelope left or violated, divergence); inf: none."""
-    return float(min(ds.attrs.get("envelope_time", np.inf), ds.attrs.get("diverged_time", np.inf)))
-
-
-def summary(ds: xr.Dataset) -> dict:
-    """Status, IAE and RMSE per channel, smallest envelope margin per state, taken up to the
-    run's first event (``t_end``; the whole run when it had none), as the tables of the
-    study, ``compare`` and ``montecarlo`` take them."""
-    t = ds["t"].values
-    k = before_event(t, first_event_time(ds))
-    out = {"status": ds.attrs["status"], "t_end": float(t[k][-1])}
-    for n in ("V", "h"):
-        out[f"iae_{n}"] = iae(t[k], ds[f"z_{n}"].values[k])
-        out[f"rmse_{n}"] = rmse(t[k], ds[f"z_{n}"].values[k])
-    for n in ENVELOPE_STATES:
-        out[f"margin_{n}"] = envelope_margin(
-            ds[f"s_{n}"].values[k], ds[f"env_lower_{n}"].values[k], ds[f"env_upper_{n}"].values[k]
-        )
-    return out
