@@ -201,8 +201,10 @@ def run(
     typer.echo(f"IAE  V = {s['iae_V']:.6g} ft s, h = {s['iae_h']:.6g} ft s{span}")
     typer.echo(f"RMSE V = {s['rmse_V']:.6g} ft/s, h = {s['rmse_h']:.6g} ft{span}")
     if math.isfinite(s["stop_share"]):
-        typer.echo(f"actuators: at a stop {100 * s['stop_share']:.2f} % of the time; MACA δ̇e "
-                   f"= {s['maca_delta_e_dot']:.4g} deg/s, Φ̇ = {s['maca_Phi_dot']:.4g} 1/s{span}")
+        typer.echo(
+            f"actuators: at a stop {100 * s['stop_share']:.2f} % of the time; MACA δ̇e "
+            f"= {s['maca_delta_e_dot']:.4g} deg/s, Φ̇ = {s['maca_Phi_dot']:.4g} 1/s{span}"
+        )
     else:
         typer.echo(f"actuators: n/a (the run ended within its first samples){span}")
     typer.echo(f"wall time: {wall:.2f} s (compile included); written {path}")
