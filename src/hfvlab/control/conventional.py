@@ -28,7 +28,7 @@ decomposition, chain and actuators as PFCC:
   :mod:`hfvlab.control.lumped_observer` if ``disturbance_observer`` is on (off by default,
   as in PFCC), plus the adaptive estimate of CIUC;
 * both elevators receive the same command delta_e / (zeta_e1 + zeta_e2), and f_V, f_Q are
-  evaluated at the positions the commands produce (PFCC's ``zero_delay_feedback``).
+  evaluated at the positions the commands produce (one fixed-point pass).
 
 There is no fault adaptation (the conventional designs of [32] and [15] have none).
 Subclasses choose the barrier: :mod:`hfvlab.control.cicc` (Tee and Ge's log BLF) and
