@@ -25,11 +25,13 @@ demo: install
 # worker per core (at most 4; docs/decisions.md). No test collected is still exit code 5.
 test: install
 	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -q -n auto --maxprocesses=4
 
 lint: install
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/lint-imports
 
 bench: install
 	$(BIN)/python benchmarks/engine.py

@@ -92,7 +92,7 @@ def main(argv=None) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f"Elevator 2 stuck at {a.stuck_deg:g}° (quiet paper scenario; assumed "
-                 "flexible and canard data, docs/vehicle.md)")  # fmt: skip
+                 "flexible and canard data, docs/reference/vehicle.md)")  # fmt: skip
     save_atomic(fig, out / "fault_injection.png")
     for row in rows:
         print(f"{row['controller']:<8} onset {row['onset_s']:>6g} s: {row['status']:<20} "

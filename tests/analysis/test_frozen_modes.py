@@ -18,7 +18,8 @@ from hfvlab.analysis.linearization import linearize_closed_loop
 from hfvlab.cli import app
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
-from hfvlab.sim.engine import _evaluate_controller, exo_at, simulate
+from hfvlab.sim.closed_loop import evaluate_controller, exo_at
+from hfvlab.sim.engine import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenarios" / "paper.toml"
@@ -56,7 +57,7 @@ def test_state_taken_from_the_log_gives_the_logged_errors_and_commands():
     for k in (50, 150):
         t, z, held = closed_loop_state(recs, k)
         assert np.all(np.abs(z[-2:]) > 1e-3)  # the integrators have moved
-        out = _evaluate_controller(b.controller, b.setup, t, jnp.asarray(z), jnp.asarray(held),
+        out = evaluate_controller(b.controller, b.setup, t, jnp.asarray(z), jnp.asarray(held),
                                    exo_at(b.setup, t))  # fmt: skip
         np.testing.assert_allclose(np.asarray(out.s), np.asarray(recs["s"][k]), rtol=1e-12,
                                    atol=1e-15)  # fmt: skip

@@ -80,7 +80,7 @@ def test_the_module_command_linearises_the_working_form_through_its_actuators():
     # the positions it reads then come from fixed-point
     # passes through the actuators. The working form reads them (f_V at delta_e, f_Q at
     # Phi), so the passes change the Jacobian, and without the uncertainty the loop is stable
-    # (docs/pfcc-diagnosis.md §3, "PFCC's own closed loop, linearised")
+    # (docs/notebook/2026-12-19-pfcc-diagnosis.md §3, "PFCC's own closed loop, linearised")
     b = build(load_scenario("scenarios/paper.toml", MAIN_OVERRIDES + ["uncertainty.sample=false"]),
               check_initial=False)  # fmt: skip
     pin = ("chi_gamma", "chi_alpha", "chi_Q")

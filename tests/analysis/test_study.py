@@ -88,7 +88,7 @@ def test_the_report_points_to_why_a_baseline_ended_early():
     both = [run("pfcc", "ok"), run("cicc", "left_envelope"), run("ciuc", "constraint_violated")]
     assert baseline_note(both, "paper") == [
         'Why cicc and ciuc end early on this model, and how far other starts take them: '
-        'docs/cicc.md, "On the full paper scenario".']  # fmt: skip
+        'docs/reference/cicc.md, "On the full paper scenario".']  # fmt: skip
     one = [run("pfcc", "ok"), run("cicc", "left_envelope"), run("ciuc", "ok")]
     assert baseline_note(one, "paper")[0].startswith("Why cicc ends early")
     assert baseline_note([run("pfcc", "left_envelope"), run("cicc", "ok"), run("ciuc", "ok")],

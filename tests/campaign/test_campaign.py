@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from pins import EARLY_END_SEED
 
 from hfvlab.analysis.run_metrics import run_row
 from hfvlab.campaign.campaign import INLINE, CampaignError, CampaignSpec, batches, run_campaign
@@ -54,7 +55,7 @@ def test_stopping_a_batch_at_its_events_leaves_the_rows_unchanged(tmp_path):
     to the end. Master seed 2: PFCC leaves an envelope within a second on runs 0 and 1
     (0.943 s, 0.134 s), so the first batch ends early, and the second flies on with runs 2
     and 3 to the end (measured)."""
-    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=2, batch=2)
+    spec = CampaignSpec(runs=4, controllers=("pfcc",), seed=EARLY_END_SEED, batch=2)
     rows = {}
     for stop in (True, False):
         sc = short("duration=3.0", f"montecarlo.stop_at_event={str(stop).lower()}")

@@ -11,7 +11,7 @@ from hfvlab.control.conventional import fair_gains
 from hfvlab.control.pfcc import PFCC
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
-from hfvlab.sim.engine import exo_at
+from hfvlab.sim.closed_loop import exo_at
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 
 

@@ -17,7 +17,8 @@ from hfvlab.control.lqdob import (
 )
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import ScenarioError, load_scenario
-from hfvlab.sim.engine import exo_at, simulate
+from hfvlab.sim.closed_loop import exo_at
+from hfvlab.sim.engine import simulate
 
 PAPER = "scenarios/paper.toml"
 QUIET = ["uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",

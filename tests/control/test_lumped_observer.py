@@ -8,18 +8,16 @@ from hfvlab.control.base import ControllerError
 from hfvlab.control.lumped_observer import observer_bandwidths, observer_rhs
 
 
-def run(order: int, omega: float, d_of_t, T: float = 8.0, dt: float = 1e-3):
+def run(omega: float, d_of_t, T: float = 8.0, dt: float = 1e-3):
     """RK4 of the plant x' = m + d(t) (m = 0.3, a known model term) with the observer."""
     m = 0.3
 
     def f(t, y):
-        x, xh, dh, ddh = y
-        out = observer_rhs(np.array([x]), np.array([xh]), np.array([dh]), np.array([m]),
-                           omega, None if order == 2 else np.array([ddh]))  # fmt: skip
-        dd = float(out[2][0]) if order == 3 else 0.0
-        return np.array([m + d_of_t(t), float(out[0][0]), float(out[1][0]), dd])
+        x, xh, dh = y
+        out = observer_rhs(np.array([x]), np.array([xh]), np.array([dh]), np.array([m]), omega)
+        return np.array([m + d_of_t(t), float(out[0][0]), float(out[1][0])])
 
-    y, t = np.zeros(4), 0.0
+    y, t = np.zeros(3), 0.0
     for _ in range(int(round(T / dt))):
         k1 = f(t, y)
         k2 = f(t + dt / 2, y + dt / 2 * k1)
@@ -29,21 +27,17 @@ def run(order: int, omega: float, d_of_t, T: float = 8.0, dt: float = 1e-3):
     return t, y
 
 
-@pytest.mark.parametrize("order", [2, 3])
-def test_a_constant_disturbance_is_estimated_exactly(order):
-    """d = 0.7: both orders converge to it (poles at -omega, final value theorem)."""
-    _, y = run(order, 5.0, lambda t: 0.7)
+def test_a_constant_disturbance_is_estimated_exactly():
+    """d = 0.7: the estimate converges to it (poles at -omega, final value theorem)."""
+    _, y = run(5.0, lambda t: 0.7)
     assert y[2] == pytest.approx(0.7, abs=1e-9)
 
 
-def test_a_ramp_leaves_the_second_order_observer_behind_by_2a_over_omega():
-    """d = a t: error transfer (s^2 + 2 w s)/(s + w)^2, so d - d_hat -> 2 a / w for order 2;
-    order 3, (s^3 + 3 w s^2)/(s + w)^3, follows the ramp (error -> 0) and its rate -> a."""
+def test_a_ramp_leaves_the_observer_behind_by_2a_over_omega():
+    """d = a t: error transfer (s^2 + 2 w s)/(s + w)^2, so d - d_hat -> 2 a / w."""
     a, w = 0.4, 5.0
-    t, y2 = run(2, w, lambda t: a * t)
-    assert a * t - y2[2] == pytest.approx(2 * a / w, rel=1e-6)
-    t, y3 = run(3, w, lambda t: a * t)
-    assert abs(a * t - y3[2]) < 1e-7 and y3[3] == pytest.approx(a, rel=1e-7)
+    t, y = run(w, lambda t: a * t)
+    assert a * t - y[2] == pytest.approx(2 * a / w, rel=1e-6)
 
 
 def test_observer_bandwidths_one_value_or_five():

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pins import FULL_PAPER_SCENARIO_STATUS, PRINTED_FORM_ENDS_BEFORE_S
 from typer.testing import CliRunner
 
 from hfvlab.cli import app
@@ -31,9 +32,9 @@ def test_printed_form_is_the_paper_and_ends_with_a_clear_status():
     b = build(sc)
     recs, st = simulate(b.controller, b.config, b.setup)
     s = status_of(st)
-    # measured: the printed form leaves the gamma envelope in the first millisecond
+    # regression pin (tests/pins.py): the printed form ends at once
     assert s["status"] in ("left_envelope", "diverged")
-    assert s.get("envelope_time", s.get("diverged_time")) < 0.1
+    assert s.get("envelope_time", s.get("diverged_time")) < PRINTED_FORM_ENDS_BEFORE_S
     assert np.all(np.isfinite(np.asarray(recs["x"])))
 
 
@@ -79,7 +80,7 @@ def test_working_form_flies_through_the_paper_fault():
     """The faults of §5 (elevator 1 at 60 % with a -2 deg bias, Phi at 80 % + 0.1) moved
     from t = 100 s to t = 5 s, without uncertainty and disturbances: every envelope kept,
     and V, h still tracked after the fault. (The full-length quiet scenario, fault at 100 s,
-    is ok too: docs/pfcc-diagnosis.md §4; it takes too long here.)"""
+    is ok too: docs/notebook/2026-12-19-pfcc-diagnosis.md §4; it takes too long here.)"""
     t, z = _working_form_run(["duration=15", "faults.elevator1.t_begin=5",
                               "faults.Phi.t_begin=5"] + QUIET)  # fmt: skip
     after = t > 7.0
@@ -93,13 +94,14 @@ def test_working_form_keeps_every_envelope_on_the_full_paper_scenario():
     """The paper scenario as §5 gives it, full length (300 s): seed 0's +-30 % uncertainty,
     the Gauss-Markov disturbances (17), the faults from 100 s and the sinusoids from 200 s.
     Every s_x strictly inside (-k_L, k_H) at every logged step, and V, h track the +1000 ft/s
-    and +3000 ft steps. A narrow pass (docs/pfcc-diagnosis.md §3, "A wider search"): measured
+    and +3000 ft steps. A narrow pass (docs/notebook/2026-12-19-pfcc-diagnosis.md §3, "A wider
+    search"): measured
     smallest margins 0.0033 ft/s (V, 117 s) and 0.015 ft (h, 115 s)."""
     t, z, row = _working_form_run([], row=True)
     assert t[-1] == pytest.approx(300.0)
     # it keeps the envelopes by slamming its actuators, so it is not a clean flight: the
     # [acceptance] defaults are 1 % of the time at a stop and 5 deg/s of MACA of delta_e_dot
-    assert row["status"] == "ok" and row["clean"] is False
+    assert row["status"] == FULL_PAPER_SCENARIO_STATUS and row["clean"] is False
     assert row["stop_share"] > 0.01 and row["maca_delta_e_dot"] > 5.0
     late = t > 250.0
     # bounds: the wider steady side of the V and h envelopes (11), k_{x,L}(inf) = 0.5 ft/s and
@@ -147,7 +149,7 @@ def test_pitch_braking_keeps_the_filter_input_within_the_braking_curve():
     asks for more nose-up attack-angle rate than the braking curve allows, and reaches it.
     (With the gains before the wider search, pitch_braking off lost this start at 0.019 s;
     with the gains now the start holds without it, and what the switch still does is on the
-    whole run: docs/pfcc-diagnosis.md §2.)"""
+    whole run: docs/notebook/2026-12-19-pfcc-diagnosis.md §2.)"""
     import jax
 
     from hfvlab.vehicle.decomposition import alpha_regressors
@@ -217,7 +219,7 @@ def test_switching_coefficients_solve_their_equation(q, n):
 def test_ablation_table(tmp_path):
     """One row per variant: the working form, each switch off alone, the printed form; on
     the first second of the quiet scenario the working form is ok and the printed form
-    leaves the gamma envelope at 1 ms (section 1 of docs/pfcc-diagnosis.md)."""
+    leaves the gamma envelope at 1 ms (section 1 of docs/notebook/2026-12-19-pfcc-diagnosis.md)."""
     args = ["ablation", str(PAPER), "--out", str(tmp_path), "--set", "duration=1"]
     for q in QUIET:
         args += ["--set", q]

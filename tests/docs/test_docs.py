@@ -12,7 +12,7 @@ from pydantic import BaseModel
 from typer.testing import CliRunner
 
 from hfvlab.cli import app
-from hfvlab.cli_reference import render as render_cli
+from hfvlab.cli.reference import render as render_cli
 from hfvlab.scenarios.reference import render as render_scenario
 from hfvlab.scenarios.schema import Scenario
 
@@ -20,13 +20,15 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_scenario_reference_is_current():
-    page = (ROOT / "docs" / "scenario-reference.md").read_text()
-    assert page == render_scenario(), "docs/scenario-reference.md is stale: run `hfvlab docs`"
+    page = (ROOT / "docs" / "reference" / "scenario-reference.md").read_text()
+    assert page == render_scenario(), (
+        "docs/reference/scenario-reference.md is stale: run `hfvlab docs`"
+    )
 
 
 def test_cli_reference_is_current():
-    page = (ROOT / "docs" / "cli.md").read_text()
-    assert page == render_cli(), "docs/cli.md is stale: run `hfvlab docs`"
+    page = (ROOT / "docs" / "reference" / "cli.md").read_text()
+    assert page == render_cli(app), "docs/reference/cli.md is stale: run `hfvlab docs`"
 
 
 def _keys(model: type[BaseModel]):
@@ -48,7 +50,7 @@ def test_scenario_reference_names_every_key_of_the_schema():
 
 
 def quickstart_scenario() -> str:
-    text = (ROOT / "docs" / "quickstart.md").read_text()
+    text = (ROOT / "docs" / "guide" / "quickstart.md").read_text()
     blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
     assert len(blocks) == 1, "the quickstart has one scenario"
     return blocks[0]
@@ -70,3 +72,30 @@ def test_the_quickstart_scenario_runs_with_its_stuck_elevator(tmp_path):
     np.testing.assert_allclose(ds["delta2"].values[after], math.radians(stuck), atol=1e-12)
     assert np.all(ds["fault_sigma_elevator2"].values[t < 0.3 - 1e-9] == 1.0)
     assert ds.attrs["status"] in r.output
+
+
+def test_the_readme_example_runs_and_the_readme_stays_short():
+    """The README's Python block, shortened to 1 s of flight, runs as written; the README
+    holds at most 700 words (the front door's budget)."""
+    import contextlib
+    import io
+
+    text = (ROOT / "README.md").read_text()
+    assert len(text.split()) <= 700
+    block = re.findall(r"```python\n(.*?)```", text, flags=re.S)[0]
+    assert '"duration=20"' in block
+    code = block.replace('"duration=20"', '"duration=1"').replace(
+        '"scenarios/paper.toml"', repr(str(ROOT / "scenarios" / "paper.toml"))
+    )
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        exec(compile(code, "README.md", "exec"), {})
+    assert buf.getvalue().startswith("{'status': ")
+
+
+def test_no_hand_written_page_is_over_400_lines():
+    generated = {"cli.md", "scenario-reference.md", "status.md"}
+    long = [str(p.relative_to(ROOT)) for p in (ROOT / "docs").rglob("*.md")
+            if "notebook" not in p.parts and p.name not in generated
+            and len(p.read_text().splitlines()) > 400]  # fmt: skip
+    assert not long, long

@@ -142,7 +142,8 @@ def test_a_corner_of_the_box_scales_every_coefficient_alike():
     # Expected values from C_i = C_i*(1 + sigma_i) of §5 with one sigma for all: every
     # coefficient of the plant is 1.3 times (0.6 for the one named in `sigma`) the nominal,
     # and the nominal ganging k_ec = -C_L^de*/C_L^dc* still cancels the plant's elevator
-    # lift, C_L^de + k_ec C_L^dc = 1.3 (C_L^de* + k_ec C_L^dc*) = 0 (docs/robustness.md).
+    # lift, C_L^de + k_ec C_L^dc = 1.3 (C_L^de* + k_ec C_L^dc*) = 0
+    # (docs/notebook/2026-12-19-robustness.md).
     import numpy as np
 
     from hfvlab.scenarios.build import perturbed_plant, scenario_keys

@@ -1,6 +1,6 @@
 """The actuator chain: faults (6)-(7), actuator limits, two elevators, canard ganging.
 
-Where the limits of §5 act is a reading (docs/paper-map.md, "§5 limits"). §5 sets
+Where the limits of §5 act is a reading (docs/reference/paper-map.md, "§5 limits"). §5 sets
 "Φ ∈ [0.05, 1.2] and δe ∈ [−20 deg, 20 deg]", and Φ and δe are the *outputs* of the fault
 models (6)-(7), so by default (``limit_commands = False``) only the positions are limited:
 a surface at 60 % effectiveness still reaches its stop when commanded past it, which is

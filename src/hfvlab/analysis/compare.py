@@ -87,7 +87,7 @@ def write_compare(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
     note = f"{Path(source).name}, seed {sc.seed}"
     f3 = fig3(runs[0].ds, out / "fig3_disturbances_faults.png", note)
     f4 = fig4({r.label: r.ds for r in runs}, out / "fig4_tracking.png", note)
-    f5 = fig5({r.label: r.row for r in runs}, out / "fig5_indices.png", note)
+    f5 = fig5({r.label: r.row for r in runs}, out / "fig5_indices.png", note, T3 + T4)
     t3 = table_md(runs, CASE, T3, None, UNITS3, labels)
     t4 = table_md(runs, CASE, T4, None, UNITS4, labels)
     write_text_atomic(out / "table3.csv", table_csv(runs, CASE, T3, labels))
@@ -101,7 +101,7 @@ def write_compare(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
         f"(RK4), logged every {sc.log_interval:g} s, seed {sc.seed}. Wall time "
         f"{wall_s:.0f} s (compile included).",
         "",
-        "**Model provenance.** " + provenance_note(sc.vehicle) + " (docs/vehicle.md).",
+        "**Model provenance.** " + provenance_note(sc.vehicle) + " (docs/reference/vehicle.md).",
         "",
         "Metrics as in `hfvlab reproduce`: trapezoidal rule on the logged samples, u̇ by "
         "central differences, δe in degrees, each metric up to the run's first event.",

@@ -29,9 +29,7 @@ Choices:
 The Jacobian is exact at the state (``jax.jacfwd``) by default. PFCC's command filters (8)
 take [e]^q1 and [e]^p1 of tiny errors e, whose slopes depend on the amplitude: central
 differences (``method="fd"``) give the equivalent gain at the amplitude of their step, and
-differ from the exact one there (for the working form at t = 5 s of the disturbed scenario,
-the least-damped mode is +0.69 1/s at 25.0 rad/s exactly, +0.95 1/s at 24.7 rad/s with
-steps of 1e-7 relative). Read PFCC's frozen modes as amplitude-dependent.
+differ from the exact one there. Read PFCC's frozen modes as amplitude-dependent.
 
 Run: ``hfvlab modes SCENARIO --at 5,17.6 [--set KEY=VALUE ...] [--screen KEY=VALUE ...]``.
 """

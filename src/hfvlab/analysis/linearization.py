@@ -43,11 +43,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from hfvlab.actuators.chain import inputs_at_limits, positions_from_factors
-from hfvlab.analysis.feasibility import stationary_covariance
 from hfvlab.disturbances.gauss_markov import gauss_markov_rhs
 from hfvlab.reference.envelopes import ENVELOPE_STATES
-from hfvlab.sim.engine import N_GM, N_PLANT, _closed_loop, _evaluate_controller, exo_at
+from hfvlab.sim.closed_loop import N_GM, N_PLANT, closed_loop, evaluate_controller, exo_at
 from hfvlab.vehicle.state import STATE_NAMES
+
+
+def stationary_covariance(A: np.ndarray, G: np.ndarray, intensity: float) -> np.ndarray:
+    """X solving A X + X A^T + G G^T intensity = 0 (A Hurwitz)."""
+    import scipy.linalg as sl
+
+    return sl.solve_continuous_lyapunov(A, -intensity * (G @ G.T))
 
 
 @dataclass(frozen=True)
@@ -98,7 +104,7 @@ def saturated_inputs(built) -> list[str]:
     """The inputs at their limits at t = 0 (zero slope there: the loop is open)."""
     su = built.setup
     ex = exo_at(su, 0.0)
-    out = _evaluate_controller(built.controller, su, 0.0, _start(su), su.u_held0, ex)
+    out = evaluate_controller(built.controller, su, 0.0, _start(su), su.u_held0, ex)
     return commands_at_limits(out.commands, su.actuators, ex.sigma, ex.nu)
 
 
@@ -134,12 +140,12 @@ def _differences(ctrl, setup, position_passes: int = 0, method: str = "fd"):
                 # those its own commands produce, the engine's limit as dt -> 0
                 pos = held
                 for _ in range(position_passes):
-                    out = _evaluate_controller(ctrl, su, t, z, pos, ex)
+                    out = evaluate_controller(ctrl, su, t, z, pos, ex)
                     p = positions_from_factors(su.actuators, ex.sigma, ex.nu, out.commands)
                     pos = jnp.stack([p["Phi"], p["delta_e"]])
                 # one controller evaluation gives dz/dt (as closed_loop_rhs) and s, commands
-                out = _evaluate_controller(ctrl, su, t, z, pos, ex)
-                return _closed_loop(su, t, z, out, ex)[0], out.s, out.commands
+                out = evaluate_controller(ctrl, su, t, z, pos, ex)
+                return closed_loop(su, t, z, out, ex)[0], out.s, out.commands
 
             if method == "ad":
                 return jax.jacfwd(outputs)(z0)
@@ -204,7 +210,7 @@ def linearize_at(
     A, C_s, C_u = (np.array(m) for m in diff(su, float(t), z0, steps, jnp.asarray(held)))
     # the noise enters (17) only (linear in w); its matrix by autodiff of the engine's (17)
     Gw = np.asarray(jax.jacfwd(gauss_markov_rhs, argnums=1)(jnp.zeros(N_GM), jnp.zeros(5),
-                                                            su.gm_gain))  # fmt: skip
+                                                            su.gauss_markov.gain))  # fmt: skip
     G = np.zeros((len(names), 5))
     G[N_PLANT : N_PLANT + N_GM] = Gw
     unknown = set(pin) - set(names)
@@ -218,7 +224,7 @@ def linearize_at(
     ]  # fmt: skip
     return Linearization(
         A=A[np.ix_(keep, keep)], G=G[keep], C_s=C_s[:, keep], C_u=C_u[:, keep],
-        names=tuple(names[i] for i in keep), noise_intensity=float(su.noise_period),
+        names=tuple(names[i] for i in keep), noise_intensity=float(su.gauss_markov.noise_period),
     )  # fmt: skip
 
 

@@ -24,6 +24,7 @@ from hfvlab.analysis.run_metrics import run_row
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import apply_override, parse_overrides, scenario_to_toml, validate
 from hfvlab.scenarios.schema import Scenario
+from hfvlab.sim.closed_loop import exogenous_path
 from hfvlab.sim.engine import simulate_many
 from hfvlab.sim.solution import to_dataset, write_atomic
 from hfvlab.vehicle.parameters import provenance_note
@@ -50,16 +51,8 @@ def exogenous_disturbances(b) -> np.ndarray:
     """(n_log, 5) external disturbances of a built run on V_dot, h_dot, gamma_dot, alpha_dot,
     Q_dot: (17) integrated alone with the run's noise, plus the sinusoids. A run's own
     record freezes them at its divergence; these are what every controller is subjected to."""
-    from hfvlab.disturbances.gauss_markov import gauss_markov_path
-    from hfvlab.disturbances.sinusoid import sinusoid_at
-
-    s, cfg = b.setup, b.config
-    gm = gauss_markov_path(s.noise, s.noise_period, s.gm_gain, cfg.dt, cfg.n_steps,
-                           cfg.log_every)  # fmt: skip
-    t = np.arange(gm.shape[0]) * cfg.dt * cfg.log_every
-    # sinusoid_at is elementwise in t: one call for all the logged times, (5, n) -> (n, 5)
-    sin = np.asarray(sinusoid_at(t, s.sin_t_start, s.sin_amp_V, s.sin_amp_h, s.sin_omega)).T
-    return np.asarray(s.gm_on * s.gm_scale * gm) + float(s.sin_on) * sin
+    cfg = b.config
+    return exogenous_path(b.setup, cfg.dt, cfg.n_steps, cfg.log_every)
 
 
 @dataclass
@@ -209,15 +202,14 @@ def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
 
 def baseline_note(runs: list[StudyRun], case: str) -> list[str]:
     """A pointer to the reason, for the comparison controllers that did not fly the case:
-    docs/cicc.md measures why they end where they do on this model and how far other starts
-    take them."""
+    docs/reference/cicc.md says why they end where they do on this model."""
     rows = {x.label: x.row for x in runs if x.case == case}
     early = [c for c in ("cicc", "ciuc") if c in rows and rows[c]["status"] != "ok"]
     if not early:
         return []
     verb = "ends" if len(early) == 1 else "end"
     return [f"Why {' and '.join(early)} {verb} early on this model, and how far other starts "
-            'take them: docs/cicc.md, "On the full paper scenario".']  # fmt: skip
+            'take them: docs/reference/cicc.md, "On the full paper scenario".']  # fmt: skip
 
 
 def as_bullets(lines: list[str]) -> list[str]:
@@ -283,7 +275,7 @@ def choices_line(sc: Scenario) -> str:
     else:
         unc = "no aerodynamic uncertainty"
     return (
-        "**Choices where the paper is silent** (all in docs/paper-map.md): duration "
+        "**Choices where the paper is silent** (all in docs/reference/paper-map.md): duration "
         f"{sc.duration:g} s; the reference prefilter ω³/(s+ω)³, {omega}; {noise}; {sinus}; "
         f"{unc}; the elevator bias in degrees; "
         f"elevator gains ζ_e1 = {a.zeta_e1:g}, ζ_e2 = {a.zeta_e2:g}; the actuator limits "
@@ -314,7 +306,7 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
             fig4({k: v.ds for k, v in mine.items()}, out / f"fig4_tracking{suffix}.png",
                  notes[case]),
             fig5({k: v.row for k, v in mine.items()}, out / f"fig5_indices{suffix}.png",
-                 notes[case]),
+                 notes[case], T3 + T4),
         )  # fmt: skip
     u3 = ["ft s", "ft/s", "ft s", "ft"]
     u4 = ["-", "deg", "1/s", "deg/s"]
@@ -330,14 +322,15 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
         f"{sc.log_interval:g} s, continuous-time controllers. Wall time of the study "
         f"{wall_s:.0f} s (compile included).",
         "",
-        "**Model provenance.** " + provenance_note(sc.vehicle) + " (docs/vehicle.md). "
+        "**Model provenance.** " + provenance_note(sc.vehicle) + " (docs/reference/vehicle.md). "
         "Every result here comes from this model, not from the paper's, whose flexible and "
         "canard data are not published.",
         "",
-        "**Controllers.** PFCC in its working form (docs/pfcc-diagnosis.md lists each change "
+        "**Controllers.** PFCC in its working form (docs/reference/pfcc.md lists each change "
         "from the printed laws and its evidence) and, for the record, as printed; CICC (Tee and "
-        "Ge's symmetric log BLF, docs/cicc.md) and CIUC (no barrier, adaptive compensation, "
-        "docs/ciuc.md), whose gains come from PFCC's by the written procedure "
+        "Ge's symmetric log BLF, docs/reference/cicc.md) and CIUC (no barrier, adaptive "
+        "compensation, docs/reference/ciuc.md), whose gains come from PFCC's by the written "
+        "procedure "
         "`hfvlab.control.conventional.fair_gains` (the same linearised loop per channel).",
         "",
         choices_line(sc),
@@ -366,3 +359,12 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
           "`table3*.csv`, `table4*.csv` (columns as the paper's tables), their Markdown "
           "versions with the published values, `fig3*`, `fig4*`, `fig5*`.", ""]  # fmt: skip
     return write_text_atomic(out / "report.md", "\n".join(L))
+
+
+def study_headline(runs: list[StudyRun], command: str) -> dict:
+    """The study's headline figures for the status page (``analysis.status``)."""
+    keys = ("status", "event_state", "event_time", "clean", "iae_V", "iae_h", "rmse_V",
+            "rmse_h", "maca_Phi", "maca_delta_e", "maca_Phi_dot", "maca_delta_e_dot",
+            "stop_share")  # fmt: skip
+    rows = [{"case": r.case, "controller": r.label, **{k: r.row[k] for k in keys}} for r in runs]
+    return {"kind": "study", "command": command, "rows": rows}

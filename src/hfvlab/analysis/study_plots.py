@@ -143,16 +143,15 @@ def missing_bars(values) -> list[int]:
     return [i for i, v in enumerate(values) if not np.isfinite(v)]
 
 
-def fig5(rows: dict, path, case_note: str):
-    """IAE, RMSE and MACA per controller (bars), with the span each was taken over."""
-    from hfvlab.analysis.study import T3, T4
-
+def fig5(rows: dict, path, case_note: str, indices):
+    """The 8 ``indices`` (IAE, RMSE and MACA) per controller (bars), with the span each was
+    taken over."""
     labels = {"iae_V": "IAE V [ft s]", "rmse_V": "RMSE V [ft/s]", "iae_h": "IAE h [ft s]",
               "rmse_h": "RMSE h [ft]", "maca_Phi": "MACA Φ [-]", "maca_delta_e": "MACA δe [deg]",
               "maca_Phi_dot": "MACA Φ̇ [1/s]", "maca_delta_e_dot": "MACA δ̇e [deg/s]"}  # fmt: skip
     names = list(rows)
     fig, axes = plt.subplots(2, 4, figsize=(14, 6))
-    for ax, k in zip(axes.flat, T3 + T4, strict=True):
+    for ax, k in zip(axes.flat, indices, strict=True):
         v = [rows[n][k] for n in names]
         ax.bar(names, v, color=[colors_for(names)[n] for n in names])
         for i in missing_bars(v):

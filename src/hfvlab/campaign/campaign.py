@@ -111,9 +111,8 @@ def pin_to_cpu(k: int) -> int | None:
 
 def local_cluster():
     """A LocalCluster of one single-threaded worker process per CPU, each worker pinned to
-    its own CPU, and its client. Unpinned, two workers on this 2-core machine each ran their
-    vmap batches 1.4 times slower than pinned (1.73 against 1.20 s per 300-s PFCC run,
-    B = 64; docs/decisions.md)."""
+    its own CPU, and its client. Pinned, workers do not contend for a core
+    (docs/decisions.md gives the measurement)."""
     from dask.distributed import Client, LocalCluster
 
     n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()

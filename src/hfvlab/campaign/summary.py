@@ -187,7 +187,7 @@ def write_summary(out: Path, rows: list[dict], spec: CampaignSpec, vehicle: str,
         L.append("")
     L += ["A run is *clean* when it keeps every envelope with its actuators at a stop at most "
           "`[acceptance] max_stop_share` of the time and MACA of δ̇e and Φ̇ within "
-          "`[acceptance]` (docs/tuning.md).", ""]  # fmt: skip
+          "`[acceptance]` (docs/guide/tuning.md).", ""]  # fmt: skip
     L += ["## What the early failures have in common", "",
           "Spearman rank correlation, per controller, between each drawn quantity and the time "
           "of the run's first event (a run without event counts as its full duration); the "
@@ -206,3 +206,20 @@ def write_summary(out: Path, rows: list[dict], spec: CampaignSpec, vehicle: str,
           "stop_share (time share with an actuator at a stop), clean, the drawn "
           "fault, and sigma_<coefficient> of each aerodynamic coefficient.", ""]  # fmt: skip
     return write_text_atomic(out / "summary.md", "\n".join(L) + "\n")
+
+
+def campaign_headline(rows: list[dict], spec: CampaignSpec, command: str) -> dict:
+    """The campaign's headline figures for the status page (``analysis.status``)."""
+    out = {"kind": "campaign", "command": command, "runs": spec.runs, "seed": spec.seed,
+           "controllers": {}}  # fmt: skip
+    for c in spec.controllers:
+        r = rates(rows, c)
+        ev = [x["event_time"] for x in rows if x["controller"] == c
+              and math.isfinite(x["event_time"])]  # fmt: skip
+        out["controllers"][c] = {
+            "n": r["n"], "ok": r["ok"], "ok_ci": list(r["ok_ci"]), "clean": r["clean"],
+            "clean_ci": list(r["clean_ci"]), "violation": r["violation"],
+            "diverged": r["diverged"],
+            "median_event_time": float(np.median(ev)) if ev else None,
+        }  # fmt: skip
+    return out

@@ -72,8 +72,8 @@ FILTERS = ("gamma", "alpha", "Q")
 
 
 def fair_gains(pfcc: dict) -> dict:
-    """The written procedure that gives CICC and CIUC their gains from PFCC's (docs/cicc.md):
-    the same linearised closed loop per channel.
+    """The written procedure that gives CICC and CIUC their gains from PFCC's
+    (docs/reference/cicc.md): the same linearised closed loop per channel.
 
     * k_x = slope at Z = 0 of PFCC's feedback kappa_1 [Z]^p + kappa_2 psi(Z): since p > 1
       the first term has zero slope, and psi = sum l_i Z^i nu^(q - i) near 0 has slope
@@ -291,13 +291,11 @@ class ConventionalBackstepping(AbstractController):
                              diag)  # fmt: skip
 
 
-def print_fair_gains(scenario_path: str) -> None:
+def print_fair_gains(sc) -> None:
     """Print the [gains.cicc] / [gains.ciuc] tables that :func:`fair_gains` gives for the
-    PFCC gains of a scenario (to paste into the scenario file)."""
+    PFCC gains of the scenario ``sc`` (a loaded Scenario), to paste into the scenario file."""
     from hfvlab.control.pfcc import PFCC
-    from hfvlab.scenarios.load import load_scenario
 
-    sc = load_scenario(scenario_path)
     g = fair_gains(PFCC().resolve_params(sc.params_for("pfcc")))
     val = lambda v: str(v).lower() if isinstance(v, bool) else repr(v)
     for name in ("cicc", "ciuc"):

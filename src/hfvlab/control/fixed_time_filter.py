@@ -53,7 +53,7 @@ def settling_time_bound(g: FilterGains, Q1=None, Q2=None, xi=None) -> dict:
     """T_1,max of Lemma 3 with P_i from Gamma_i^T P_i + P_i Gamma_i = -Q_i.
 
     The paper writes P Gamma + Gamma P = -Q; with a non-symmetric Gamma the Lyapunov equation
-    is Gamma^T P + P Gamma = -Q (docs/paper-map.md). Q_i default to the identity and xi to
+    is Gamma^T P + P Gamma = -Q (docs/reference/paper-map.md). Q_i default to the identity and xi to
     its largest admissible value lambda_min(P_1).
     """
     G1 = np.array([[-g.tau1, 1.0], [-g.tau2, 0.0]])

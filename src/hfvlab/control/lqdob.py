@@ -2,8 +2,8 @@
 
 Not a controller of the paper. A linear design, stronger than the reference ``lqr``, that
 tells how far a controller without barrier functions, command filters or fault estimation
-gets on the same plant, faults, disturbances and envelopes as PFCC (docs/lqdob.md,
-docs/pfcc-diagnosis.md §3).
+gets on the same plant, faults, disturbances and envelopes as PFCC (docs/reference/lqdob.md,
+docs/notebook/2026-12-19-pfcc-diagnosis.md §3).
 
 Design (plain Python, once per run, in ``init``): A5, B5, the rigid rows and columns of the
 linearisation of eq. (1) at the initial trim (``jax.jacfwd``; inputs [Phi, delta_e], canard
@@ -28,7 +28,7 @@ Law, at every evaluation:
 4. *Feedback*: u = u_t - K (x - x_t), with K blended towards a second gain K_f (Bryson
    maxima of alpha, Q, h, gamma and delta_e scaled by ``fault_scale_*``) as the elevator's
    effectiveness, read through the position sensor, drops from 1 to 0.8 (the paper's
-   elevator-1 fault gives 0.8): after the fault the elevator has 2.4 deg of nose-down headroom
+   elevator-1 fault gives 0.8): after the fault the elevator has little nose-down headroom
    left on the paper scenario (``hfvlab authority``), which a softer pitch loop spares.
 5. *Actuators*: with a position sensor (``Signals.actuate``), the command that gives the
    wanted positions through the actuator chain (6)-(7) with the faults in force (affine
@@ -63,8 +63,8 @@ from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import VehicleParams
 from hfvlab.vehicle.trim import linearize
 
-#: Default gains: from a local random search on the paper scenario (docs/lqdob.md gives the
-#: procedure and what the search was scored on). Bryson maxima per state and input.
+#: Default gains: from a local random search on the paper scenario (docs/reference/lqdob.md
+#: gives the procedure and what the search was scored on). Bryson maxima per state and input.
 LQDOB_GAINS = dict(
     max_zV=0.1071,  # ft/s
     max_zh=0.1094,  # ft

@@ -4,12 +4,12 @@ Two forms, chosen with the parameter ``form``:
 
 ``printed``
     Eq. (8), (9), (13), (14) exactly as printed with the gains of §5 (typos fixed, see
-    docs/paper-map.md): every law u = -c sg(Z c | eps) / (phi g), the compensators with sgn,
-    the leakage -rho sigma xi_hat towards 0, and the cross terms as printed.
+    docs/reference/paper-map.md): every law u = -c sg(Z c | eps) / (phi g), the compensators
+    with sgn, the leakage -rho sigma xi_hat towards 0, and the cross terms as printed.
 
 ``working`` (default)
     The printed laws with a small set of documented changes, each a switch that can be
-    turned off alone (``--set gains.pfcc.SWITCH=false``). docs/pfcc.md lists them, and
+    turned off alone (``--set gains.pfcc.SWITCH=false``). docs/reference/pfcc.md lists them, and
     docs/notebook/ holds the evidence for each; the status page gives how far it gets.
 
     - ``exact_inversion``: u = -c / (phi g) instead of -c sg(Z c | eps) / (phi g). The printed
@@ -91,7 +91,7 @@ from hfvlab.vehicle.parameters import VehicleParams
 
 #: §5 gains (the printed form). Filter gains: §5 prints "tau1 = tau2 = 1, tau2 = 0.25"; hfvlab
 #: reads it as tau1 = iota1 = 1, tau2 = iota2 = 0.25, which makes Gamma_1 and Gamma_2 both
-#: critically damped (double pole at -0.5), see docs/paper-map.md.
+#: critically damped (double pole at -0.5), see docs/reference/paper-map.md.
 PAPER_GAINS = dict(
     kappa_h1=5.5, kappa_h2=25.0, kappa_gamma1=2.5, kappa_gamma2=1.0,
     kappa_alpha1=1.2, kappa_alpha2=0.75, kappa_Q1=10.0, kappa_Q2=1.2,

@@ -1,9 +1,9 @@
 """Pitch braking: a pitch-rate command no larger than the elevator can take back in time.
 
 Not in the paper: a switch of PFCC's working form, off in the printed one
-(docs/pfcc-diagnosis.md §3). On this vehicle the elevator pitches the nose up several
-times harder than down (the trim elevator, 11.5 deg, sits near the +20 deg limit that
-pitches the nose down; `hfvlab authority`). A
+(docs/reference/pfcc.md). On this vehicle the elevator pitches the nose up several times harder
+than down (the trim elevator sits near the limit that pitches the nose down;
+`hfvlab authority`). A
 nose-up attack-angle rate alpha_dot then stops only after alpha_dot^2 / (2 a_down), where
 a_down is the nose-down pitch acceleration the elevator has left, so a pitch-rate command
 that asks for more than the room to the attack-angle command allows makes alpha overshoot,

@@ -10,7 +10,7 @@ Random Number block does: a N(0, 1) sample held over each noise period T_n (conf
 (shape (n_samples, 5)), so the same seed gives the same run serially, batched or distributed,
 and whatever the duration the samples are the start of one sequence per seed.
 The output variance of (17) under this convention is about k^2 T_n / 2 (white-noise limit),
-so T_n matters: docs/paper-map.md records the default.
+so T_n matters: docs/reference/paper-map.md records the default.
 
 The state of each process is [Delta, Delta_dot]; the five processes stack to 10 states, in
 the order V, h, gamma, alpha, Q.
@@ -18,10 +18,24 @@ the order V, h, gamma, alpha, Q.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import jax
 import jax.numpy as jnp
 
 GM_ORDER = ("V", "h", "gamma", "alpha", "Q")
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class GaussMarkovParams:
+    """The processes (17) of one run (a pytree: they may differ between batch members)."""
+
+    on: jnp.ndarray  # 1.0 or 0.0
+    gain: jnp.ndarray  # (5,) k_i of eq. (17)
+    scale: jnp.ndarray  # (5,) unit conversion of Delta_i into its state equation
+    noise: jnp.ndarray  # (n_samples, 5) held N(0, 1) samples
+    noise_period: jnp.ndarray  # [s]
 
 
 def held_noise(key, duration: float, noise_period: float, n: int = 5):
@@ -55,23 +69,6 @@ def gauss_markov_output(state):
     return state[0::2]
 
 
-def gauss_markov_path(noise, noise_period, gain, dt: float, n_steps: int, every: int):
-    """Delta (n_steps // every + 1, 5) of (17) alone, from rest, by the engine's RK4 with the
-    same held noise, sampled every ``every`` steps: the disturbances a run sees, whatever
-    its controller does (they do not depend on the plant), for plotting."""
-    import jax
-
-    from hfvlab.sim.rk4 import rk4_step
-
-    f = lambda t, s: gauss_markov_rhs(s, noise_at(noise, noise_period, t), gain)
-
-    def block(s, k):
-        def step(s, j):
-            return rk4_step(f, (k * every + j) * dt, s, dt), None
-
-        s2, _ = jax.lax.scan(step, s, jnp.arange(every))
-        return s2, gauss_markov_output(s)
-
-    s0 = jnp.zeros(2 * len(GM_ORDER))
-    s_end, out = jax.lax.scan(block, s0, jnp.arange(n_steps // every))
-    return jnp.concatenate([out, gauss_markov_output(s_end)[None]])
+def scaled_output(gm: GaussMarkovParams, state, weight=1.0):
+    """The switched, unit-converted Delta (5,) that enters the state equations."""
+    return weight * gm.on * gm.scale * gauss_markov_output(state)

@@ -2,7 +2,7 @@
 
 Each threshold has the paper's form k(t) = a exp(-b t) + c (a, c >= 0, c > 0, b >= 0), for
 x in (V, h, gamma, alpha, Q), in that order. Units: ft/s, ft, rad, rad, rad/s (the paper
-gives bare numbers; hfvlab reads the angle envelopes in radians, see docs/paper-map.md).
+gives bare numbers; hfvlab reads the angle envelopes in radians, see docs/reference/paper-map.md).
 """
 
 from __future__ import annotations

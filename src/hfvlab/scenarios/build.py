@@ -13,13 +13,15 @@ from hfvlab.actuators.chain import ActuatorConfig
 from hfvlab.actuators.faults import FaultSchedule, FaultSetError, FaultWindow
 from hfvlab.control.base import AbstractController, ControllerError, ScenarioContext, Signals
 from hfvlab.control.registry import get_controller
-from hfvlab.disturbances.gauss_markov import GM_ORDER, held_noise
+from hfvlab.disturbances.gauss_markov import GM_ORDER, GaussMarkovParams, held_noise
+from hfvlab.disturbances.sinusoid import SinusoidParams
 from hfvlab.disturbances.uncertainty import apply_uncertainty, sample_uncertainty
 from hfvlab.reference.envelopes import ENVELOPE_STATES, Envelopes, envelope_at
 from hfvlab.reference.prefilter import StepPrefilter, reference_at
 from hfvlab.scenarios.load import ScenarioError
 from hfvlab.scenarios.schema import Scenario
-from hfvlab.sim.engine import SimConfig, SimSetup
+from hfvlab.sim.closed_loop import SimSetup
+from hfvlab.sim.engine import SimConfig
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 from hfvlab.vehicle.parameters import COEFFICIENT_NAMES, get_vehicle
 from hfvlab.vehicle.trim import TrimError, trim
@@ -110,7 +112,7 @@ def perturbed_plant(sc: Scenario, nominal, k_unc):
     if sigma and sc.uncertainty.ganging == "plant" and nominal.has_canard:
         # the ganging linkage calibrated on the vehicle flown: the canard cancels the
         # elevator lift of the perturbed plant (without it, independent draws of C_L^de and
-        # C_L^dc leave a residual elevator lift: docs/pfcc-diagnosis.md)
+        # C_L^dc leave a residual elevator lift: docs/notebook/2026-12-19-pfcc-diagnosis.md)
         plant = plant.replace(k_ec=-plant.CL_de / plant.CL_dc)
     return plant, sigma
 
@@ -219,11 +221,15 @@ def build(
     f64 = lambda v: jnp.asarray(v, dtype=jnp.float64)
     setup = SimSetup(
         plant=plant, actuators=act, faults=faults.arrays(), prefilter=pre, envelopes=env,
-        gm_gain=f64([gm.gain.get(k, 0.0) for k in GM_ORDER]),
-        gm_scale=f64([gm.scale.get(k, 1.0) for k in GM_ORDER]),
-        noise=noise, noise_period=f64(gm.noise_period), gm_on=f64(1.0 if gm.enabled else 0.0),
-        sin_on=f64(1.0 if sn.enabled else 0.0), sin_t_start=f64(sn.t_start),
-        sin_amp_V=f64(sn.amp_V), sin_amp_h=f64(sn.amp_h), sin_omega=f64(sn.omega),
+        gauss_markov=GaussMarkovParams(
+            on=f64(1.0 if gm.enabled else 0.0), gain=f64([gm.gain.get(k, 0.0) for k in GM_ORDER]),
+            scale=f64([gm.scale.get(k, 1.0) for k in GM_ORDER]), noise=noise,
+            noise_period=f64(gm.noise_period),
+        ),
+        sinusoid=SinusoidParams(
+            on=f64(1.0 if sn.enabled else 0.0), t_start=f64(sn.t_start), amp_V=f64(sn.amp_V),
+            amp_h=f64(sn.amp_h), omega=f64(sn.omega),
+        ),
         x0=f64(x0), u_held0=f64(u0), c0=f64(c0), cparams=cparams,
     )  # fmt: skip
     built = Built(sc, ctrl, cfg, setup, ctx, sigma)

@@ -1,4 +1,5 @@
-"""The scenario reference (``docs/scenario-reference.md``), generated from the pydantic schema.
+"""The scenario reference (``docs/reference/scenario-reference.md``), generated from the
+pydantic schema.
 
 Every table and key of a scenario file, with its type, default, constraints and description,
 walked from :class:`hfvlab.scenarios.schema.Scenario`, so that the page cannot drift from
@@ -30,7 +31,7 @@ model (ft, s, rad) unless the key's name says otherwise (`_deg`, `_deg_s`).
 
 `scenarios/paper.toml` is the setup of the paper's §5 and says, for each value the paper does
 not give, that it is a choice. The vehicle `parker2007` has assumed flexible-mode and canard
-data (docs/vehicle.md); `parker2007-rigid` uses confirmed data only.
+data (docs/reference/vehicle.md); `parker2007-rigid` uses confirmed data only.
 """
 
 
@@ -164,7 +165,7 @@ def render() -> str:
             "`hfvlab.vehicle.parameters.COEFFICIENT_NAMES`.",
             "* A controller's gains (`[gains.NAME]`, `[controller.params]`) are checked "
             "against its `default_params()`: an unknown gain, or a missing one that has no "
-            "default, is refused (docs/custom-controllers.md)."]  # fmt: skip
+            "default, is refused (docs/guide/custom-controllers.md)."]  # fmt: skip
     text = "\n".join(out)
     while "\n\n\n" in text:  # one blank line between blocks
         text = text.replace("\n\n\n", "\n\n")

@@ -311,7 +311,7 @@ class Acceptance(Strict):
 
 
 class Tune(Strict):
-    """Weights and scales of the score that ``hfvlab tune`` minimises (docs/tuning.md)."""
+    """Weights and scales of the score that ``hfvlab tune`` minimises (docs/guide/tuning.md)."""
 
     w_survival: float = Field(10.0, ge=0, description="weight of the share not flown")
     w_tracking: float = Field(1.0, ge=0, description="weight of the tracking terms")
@@ -331,7 +331,7 @@ class Scenario(Strict):
     vehicle: Literal["parker2007", "parker2007-rigid"] = Field(
         "parker2007",
         description="parker2007: flexible model (1)-(3), flexible-mode and canard data "
-        "ASSUMED (docs/vehicle.md); parker2007-rigid: rigid body, confirmed data only",
+        "ASSUMED (docs/reference/vehicle.md); parker2007-rigid: rigid body, confirmed data only",
     )
     duration: float = Field(300.0, gt=0, description="[s]")
     dt: float = Field(1e-3, gt=0, description="integration step [s]")

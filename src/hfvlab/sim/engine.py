@@ -15,7 +15,7 @@ Logging is decimated: one record every ``log_every`` steps plus the final time.
 
 A fixed step resolves a smooth closed loop (4th-order convergence); a discontinuous law does
 not: PFCC's relay l sgn(chi) of (9) chatters between the RK4 stages at dt = 1 ms, and its
-event times then depend on dt (``hfvlab step-size`` measures it, docs/pfcc-diagnosis.md §3).
+event times then depend on dt (``hfvlab step-size`` measures it).
 
 Failure is a result: each step checks the envelope (first stage) and the state. A
 non-finite or physically meaningless state (V outside [100, 1e5] ft/s, |gamma| or |alpha|
@@ -28,54 +28,58 @@ event is the run's status; a batch member that fails does not affect the others.
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
-from hfvlab.actuators.faults import FaultArrays, fault_factors
-from hfvlab.control.base import AbstractController, ControlOutput, Signals
-from hfvlab.disturbances.gauss_markov import gauss_markov_output, gauss_markov_rhs, noise_at
-from hfvlab.disturbances.sinusoid import sinusoid_at
-from hfvlab.reference.envelopes import Envelopes, EnvelopeValues, envelope_at
-from hfvlab.reference.prefilter import Reference, StepPrefilter, reference_at
+from hfvlab.control.base import AbstractController, ControlOutput
+from hfvlab.sim.closed_loop import (
+    N_GM,
+    N_PLANT,
+    Exo,
+    SimSetup,
+    closed_loop,
+    closed_loop_rhs,
+    evaluate_controller,
+    exo_at,
+    split_state,
+)
 from hfvlab.sim.rk4 import rk4_step
-from hfvlab.vehicle.dynamics import ganged_inputs, rhs
-from hfvlab.vehicle.parameters import VehicleParams
 
-N_PLANT = 9
-N_GM = 10
-STATUS_CODES = ("ok", "constraint_violated", "left_envelope", "diverged")
+__all__ = [
+    "N_GM", "N_PLANT", "Carry", "SimConfig", "SimSetup", "Status", "STATUS_CODES",
+    "closed_loop_rhs", "compiled_runner", "simulate", "simulate_batch", "simulate_many",
+    "stack_setups",
+]  # fmt: skip
 
 
-@jax.tree_util.register_dataclass
-@dataclass(frozen=True)
-class SimSetup:
-    """Everything a run needs that may differ between batch members (a pytree)."""
+class Status(enum.IntEnum):
+    """How a run ended: its first event, or none (the codes the engine returns)."""
 
-    plant: VehicleParams  # the plant's (possibly perturbed) vehicle
-    actuators: ActuatorConfig
-    faults: FaultArrays
-    prefilter: StepPrefilter
-    envelopes: Envelopes
-    gm_gain: jnp.ndarray  # (5,) k_i of eq. (17)
-    gm_scale: jnp.ndarray  # (5,) unit conversion of Delta_i into its state equation
-    noise: jnp.ndarray  # (n_samples, 5) held N(0,1) samples
-    noise_period: jnp.ndarray  # s
-    gm_on: jnp.ndarray  # 1.0 or 0.0
-    sin_on: jnp.ndarray
-    sin_t_start: jnp.ndarray
-    sin_amp_V: jnp.ndarray
-    sin_amp_h: jnp.ndarray
-    sin_omega: jnp.ndarray
-    x0: jnp.ndarray  # (9,)
-    u_held0: jnp.ndarray  # (2,) actuator positions [Phi, delta_e] assumed before t = 0
-    c0: jnp.ndarray  # (n_c,)
-    cparams: Any  # controller parameter pytree
+    ok = 0
+    constraint_violated = 1  # an envelope left by a controller without barrier
+    left_envelope = 2  # a barrier argument outside its domain
+    diverged = 3  # a non-finite or physically meaningless state
+
+
+STATUS_CODES = tuple(s.name for s in Status)
+
+
+class Carry(NamedTuple):
+    """What the engine's scan carries from one step to the next."""
+
+    z: jnp.ndarray  # the closed loop's state (split_state)
+    held: jnp.ndarray  # (2,) actuator positions [Phi, delta_e] measured at the last step
+    out: ControlOutput  # the controller output in force (held between samples)
+    n: jnp.ndarray  # steps done
+    diverged_t: jnp.ndarray  # time of divergence; inf: none
+    event_t: jnp.ndarray  # time of the first envelope event; inf: none
+    event_state: jnp.ndarray  # index of that state in ENVELOPE_STATES; -1: none
 
 
 @dataclass(frozen=True)
@@ -92,71 +96,6 @@ class SimConfig:
     stop_at_event: bool = False
 
 
-def _split(z):
-    return z[:N_PLANT], z[N_PLANT : N_PLANT + N_GM], z[N_PLANT + N_GM :]
-
-
-class Exo(NamedTuple):
-    """Everything of the closed loop that depends on time alone: reference, envelopes,
-    fault factors, sinusoidal perturbations and the held noise sample.
-
-    The engine evaluates it for all the stage times of a log block in one vectorised call
-    (docs/decisions.md: these small time-dependent computations, evaluated per stage, cost
-    most of an RK4 step on the CPU).
-    """
-
-    ref: Reference
-    env: EnvelopeValues
-    sigma: jnp.ndarray  # (3,) effectiveness of elevator 1, elevator 2, Phi
-    nu: jnp.ndarray  # (3,) biases
-    sin: jnp.ndarray  # (5,) sinusoidal perturbations
-    w: jnp.ndarray  # (5,) noise sample driving (17)
-
-
-def exo_at(setup: SimSetup, t) -> Exo:
-    """The time-only signals at time ``t``."""
-    sigma, nu = fault_factors(setup.faults, t)
-    sv = setup.sin_on * sinusoid_at(
-        t, setup.sin_t_start, setup.sin_amp_V, setup.sin_amp_h, setup.sin_omega
-    )
-    return Exo(
-        reference_at(setup.prefilter, t), envelope_at(setup.envelopes, t), sigma, nu, sv,
-        noise_at(setup.noise, setup.noise_period, t),
-    )  # fmt: skip
-
-
-def _evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held, ex: Exo):
-    x, _, c = _split(z)
-
-    def actuate(commands):
-        pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, commands)
-        return pos["Phi"], pos["delta_e"]
-
-    sig = Signals(t, x, held[0], held[1], ex.ref, ex.env, actuate)
-    return ctrl.compute(sig, c, setup.cparams)
-
-
-def closed_loop_rhs(ctrl: AbstractController, setup: SimSetup, held):
-    """dz/dt(t, z) of the continuous-time closed loop with actuator measurement ``held``
-    (for reference solutions with other integrators)."""
-
-    def f(t, z):
-        ex = exo_at(setup, t)
-        return _closed_loop(setup, t, z, _evaluate_controller(ctrl, setup, t, z, held, ex), ex)[0]
-
-    return f
-
-
-def _closed_loop(setup: SimSetup, t, z, out: ControlOutput, ex: Exo):
-    """dz/dt for controller output ``out`` at time t, and the actuator/disturbance signals."""
-    x, gm, _ = _split(z)
-    pos = positions_from_factors(setup.actuators, ex.sigma, ex.nu, out.commands)
-    dist = setup.gm_on * setup.gm_scale * gauss_markov_output(gm) + ex.sin
-    xdot = rhs(t, x, ganged_inputs(setup.plant, pos["Phi"], pos["delta_e"]), setup.plant, dist)
-    gmdot = gauss_markov_rhs(gm, ex.w, setup.gm_gain)
-    return jnp.concatenate([xdot, gmdot, out.state_dot]), pos, dist
-
-
 def _bad_state(x):
     V, gamma, alpha = x[0], x[2], x[3]
     half_pi = 0.5 * math.pi
@@ -170,7 +109,7 @@ def _bad_state(x):
 
 
 def _record(setup, t, z, out: ControlOutput, pos, dist, ex: Exo):
-    x, gm, c = _split(z)
+    x, gm, c = split_state(z)
     ref, env = ex.ref, ex.env
     return {
         "t": t,
@@ -207,15 +146,15 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
     def start(setup: SimSetup):
         z0 = jnp.concatenate([setup.x0, jnp.zeros(N_GM), setup.c0])
         held0 = setup.u_held0
-        out0 = _evaluate_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
-        return (z0, held0, out0, jnp.asarray(0, dtype=jnp.int64), jnp.inf, jnp.inf,
-                jnp.asarray(-1, dtype=jnp.int64))  # fmt: skip
+        out0 = evaluate_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
+        return Carry(z0, held0, out0, jnp.asarray(0, dtype=jnp.int64), jnp.asarray(jnp.inf),
+                     jnp.asarray(jnp.inf), jnp.asarray(-1, dtype=jnp.int64))  # fmt: skip
 
     def advance(setup: SimSetup, carry, n_blocks: int):
         ex_at = jax.vmap(exo_at, in_axes=(None, 0))
         pick = lambda tree, i: jax.tree_util.tree_map(lambda a: a[i], tree)
 
-        def step(carry, exs):
+        def step(carry: Carry, exs):
             z, held, out_h, n, div_t, ev_t, ev_state = carry
             ex0, exh, ex1 = exs  # at t, t + dt/2, t + dt
             t = n * dt
@@ -224,20 +163,20 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
                 # skips it in between; under vmap both branches run, as a select)
                 out = jax.lax.cond(
                     (n % cfg.control_every) == 0,
-                    lambda: _evaluate_controller(ctrl, setup, t, z, held, ex0),
+                    lambda: evaluate_controller(ctrl, setup, t, z, held, ex0),
                     lambda: out_h,
                 )
 
                 def stage(tt, zz, ex):
-                    return _closed_loop(setup, tt, zz, out, ex)[0]
+                    return closed_loop(setup, tt, zz, out, ex)[0]
             else:
-                out = _evaluate_controller(ctrl, setup, t, z, held, ex0)
+                out = evaluate_controller(ctrl, setup, t, z, held, ex0)
 
                 def stage(tt, zz, ex):
-                    o = _evaluate_controller(ctrl, setup, tt, zz, held, ex)
-                    return _closed_loop(setup, tt, zz, o, ex)[0]
+                    o = evaluate_controller(ctrl, setup, tt, zz, held, ex)
+                    return closed_loop(setup, tt, zz, o, ex)[0]
 
-            k1, pos, _ = _closed_loop(setup, t, z, out, ex0)
+            k1, pos, _ = closed_loop(setup, t, z, out, ex0)
             z_new = rk4_step(stage, t, z, dt, k1, stage_args=(exh, ex1))
             # envelope at the first stage: strictly inside (-k_L, k_H) is required
             env = ex0.env
@@ -252,25 +191,25 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
             keep = frozen | bad
             z_next = jnp.where(keep, z, z_new)
             held_next = jnp.where(keep, held, jnp.stack([pos["Phi"], pos["delta_e"]]))
-            return (z_next, held_next, out, n + 1, div_t, ev_t, ev_state), None
+            return Carry(z_next, held_next, out, n + 1, div_t, ev_t, ev_state), None
 
         L = cfg.log_every
         half = jnp.arange(2 * L + 1) * 0.5  # stage times of a block, in steps
 
-        def block(carry, _):
-            z, held, out_h, n = carry[0], carry[1], carry[2], carry[3]
+        def block(carry: Carry, _):
+            z, held, out_h, n = carry.z, carry.held, carry.out, carry.n
             t = n * dt
             exb = ex_at(setup, (n + half) * dt)
             ex0 = pick(exb, 0)
             if sampled:  # the output in force during the step that starts at t
                 out = jax.lax.cond(
                     (n % cfg.control_every) == 0,
-                    lambda: _evaluate_controller(ctrl, setup, t, z, held, ex0),
+                    lambda: evaluate_controller(ctrl, setup, t, z, held, ex0),
                     lambda: out_h,
                 )
             else:
-                out = _evaluate_controller(ctrl, setup, t, z, held, ex0)
-            _, pos, dist = _closed_loop(setup, t, z, out, ex0)
+                out = evaluate_controller(ctrl, setup, t, z, held, ex0)
+            _, pos, dist = closed_loop(setup, t, z, out, ex0)
             rec = _record(setup, t, z, out, pos, dist, ex0)
             xs = (pick(exb, slice(0, 2 * L, 2)), pick(exb, slice(1, 2 * L, 2)),
                   pick(exb, slice(2, 2 * L + 1, 2)))  # fmt: skip
@@ -279,18 +218,19 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
 
         return jax.lax.scan(block, carry, None, length=n_blocks)
 
-    def finish(setup: SimSetup, carry, recs):
+    def finish(setup: SimSetup, carry: Carry, recs):
         z, held, out_h, n, div_t, ev_t, ev_state = carry
         t_end = n * dt
         ex_end = exo_at(setup, t_end)
-        out = out_h if sampled else _evaluate_controller(ctrl, setup, t_end, z, held, ex_end)
-        _, pos, dist = _closed_loop(setup, t_end, z, out, ex_end)
+        out = out_h if sampled else evaluate_controller(ctrl, setup, t_end, z, held, ex_end)
+        _, pos, dist = closed_loop(setup, t_end, z, out, ex_end)
         last = _record(setup, t_end, z, out, pos, dist, ex_end)
         recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
+        envelope = Status.left_envelope if ctrl.uses_barrier else Status.constraint_violated
         status = jnp.where(
             jnp.isfinite(div_t) & ~(ev_t < div_t),
-            3,
-            jnp.where(jnp.isfinite(ev_t), 2 if ctrl.uses_barrier else 1, 0),
+            int(Status.diverged),
+            jnp.where(jnp.isfinite(ev_t), int(envelope), int(Status.ok)),
         )
         return recs, {"status": status, "diverged_t": div_t, "envelope_t": ev_t,
                       "envelope_state": ev_state}  # fmt: skip
@@ -340,7 +280,7 @@ def _run_in_chunks(ctrl: AbstractController, cfg: SimConfig, setups: SimSetup):
         carry, recs = adv_b(setups, carry)
         parts.append(recs)
         done += per
-        div_t, ev_t = np.asarray(carry[4]), np.asarray(carry[5])
+        div_t, ev_t = np.asarray(carry.diverged_t), np.asarray(carry.event_t)
         if cfg.stop_at_event and np.all(np.isfinite(div_t) | np.isfinite(ev_t)):
             break
     recs = jax.tree_util.tree_map(lambda *a: jnp.concatenate(a, axis=1), *parts)

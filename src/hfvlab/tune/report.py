@@ -121,7 +121,7 @@ def write_report(out: Path, res, spec, sc, source: str, command: str, wall: floa
         f"{acc.max_stop_share:g}))",
         "",
         "t_e is the first event's time (T without one); e_x = IAE_x / t_e is the mean "
-        "tracking error; A the MACA of the rates; S the time share at a stop. docs/tuning.md "
+        "tracking error; A the MACA of the rates; S the time share at a stop. docs/guide/tuning.md "
         "explains each term.",
         "",
         "## Best gains",

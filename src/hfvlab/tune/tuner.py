@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from hfvlab._io import write_text_atomic
+from hfvlab.analysis.status import write_headline
 from hfvlab.campaign.campaign import INLINE, execute
 from hfvlab.campaign.sampling import run_seed
 from hfvlab.campaign.store import write_rows
@@ -328,6 +329,7 @@ def run_tuning(
     res = TuneResult(best.number, float(best.value), gains, table, training, heldout, out)
     cmd = command or rebuild_command(source, spec, storage, scheduler, space_file)
     write_gains(out / "gains.toml", ctrl.name, gains, cmd, res, spec)
+    write_headline(out, tune_headline(res, spec, cmd))
     from .report import write_report
 
     write_report(out, res, spec, sc, source, cmd, time.perf_counter() - t_start, G)
@@ -373,6 +375,23 @@ def write_gains(path: Path, name: str, gains: dict, command: str, res: TuneResul
          f"[gains.{name}]"]  # fmt: skip
     L += [f"{k} = {_toml_value(v)}" for k, v in gains.items()]
     write_text_atomic(path, "\n".join(L) + "\n")
+
+
+def tune_headline(res: TuneResult, spec: TuneSpec, command: str) -> dict:
+    """The tuning run's headline figures for the status page (``analysis.status``)."""
+    from hfvlab.campaign.summary import wilson
+
+    def side(rows):
+        n = len(rows)
+        ok = sum(r["status"] == "ok" for r in rows)
+        clean = sum(bool(r["clean"]) for r in rows)
+        return {"n": n, "ok": ok, "ok_ci": list(wilson(ok, n)), "clean": clean,
+                "clean_ci": list(wilson(clean, n))}  # fmt: skip
+
+    return {"kind": "tune", "command": command, "controller": spec.controller,
+            "trials": spec.trials, "draws": spec.draws, "sampler": spec.sampler,
+            "best_score": res.best_score, "training": side(res.training),
+            "heldout": side(res.heldout)}  # fmt: skip
 
 
 def training_seeds(spec: TuneSpec) -> list[int]:

@@ -1,7 +1,7 @@
 """Control-oriented decomposition of eq. (1) into the velocity dynamics (4) and the altitude
 chain (5): x_dot = zeta_x^T (f_x + g_x u_x) + d_x.
 
-The regressor vectors are those of the paper with its typos fixed (docs/paper-map.md lists
+The regressor vectors are those of the paper with its typos fixed (docs/reference/paper-map.md lists
 each fix):
 
 * zeta_V: entries 5-8 are the C_T coefficients (printed C_T,Phi), entries 9-13 the drag

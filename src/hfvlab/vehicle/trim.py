@@ -94,7 +94,7 @@ def _trim_residual(z, V, h, p: VehicleParams):
 
 
 # compiled once per process with the vehicle as an argument: closed over, the vehicle of
-# every run (a campaign perturbs its coefficients) compiled two new kernels, 0.23 s a run
+# every run (a campaign perturbs its coefficients) would compile two new kernels
 _TRIM_RESIDUAL = jax.jit(_trim_residual)
 _TRIM_JACOBIAN = jax.jit(jax.jacfwd(_trim_residual))
 
@@ -135,8 +135,8 @@ def trim(p: VehicleParams, V: float, h: float, *, check_region: bool = True) -> 
 
 @jax.jit
 def _jacobians(p: VehicleParams, x0, u0):
-    # compiled once per process: op by op, the two jacfwd took 0.7 s per call, most of the
-    # time an LQR campaign spent building its runs
+    # compiled once per process: op by op, the two jacfwd dominated the time an LQR
+    # campaign spent building its runs
     def f(x, u):
         return rhs(0.0, x, ganged_inputs(p, u[0], u[1]), p)
 

@@ -1,0 +1,3 @@
+from hfvlab.cli import main
+
+main()

@@ -1,0 +1,217 @@
+"""Commands over many runs: montecarlo, tune, replay."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from hfvlab.cli._common import (
+    Overrides,
+    _build,
+    _load,
+    app,
+    command_line,
+    fail,
+)
+
+
+@app.command()
+def montecarlo(
+    ctx: typer.Context,
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    runs: Annotated[int, typer.Option(help="number of runs N")] = 64,
+    controllers: Annotated[str, typer.Option(help="comma-separated names or file.py:Class")] = (
+        "pfcc"
+    ),
+    seed: Annotated[int, typer.Option(help="master seed S (run i: SeedSequence([S, i]))")] = 0,
+    batch: Annotated[int, typer.Option(help="runs per vmap batch B")] = 16,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Dask scheduler address; default: a LocalCluster on all cores; "
+            "'inline': in this process, without Dask"
+        ),
+    ] = None,  # fmt: skip
+    out: Annotated[str, typer.Option(help="campaign directory")] = "results/montecarlo",
+    resume: Annotated[bool, typer.Option("--resume", help="complete a stopped campaign")] = False,
+    overrides: Overrides = None,
+) -> None:
+    """Monte Carlo campaign: N runs per controller, resumable; writes DIR/runs.csv, summary."""
+    from pathlib import Path
+
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )  # fmt: skip
+
+    from hfvlab.analysis.status import write_headline
+    from hfvlab.campaign.campaign import CampaignError, CampaignSpec, RateMeter, run_campaign
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.campaign.summary import campaign_headline, write_summary
+
+    sc = _load(scenario, overrides)
+    names = tuple(c.strip() for c in controllers.split(",") if c.strip())
+    try:
+        # a batch never needs more members than runs: padding would only cost time
+        spec = CampaignSpec(runs, names, seed, min(batch, max(runs, 1)))
+    except CampaignError as e:
+        fail(str(e))
+    # refuse a broken controller or scenario before anything is written
+    run0, _ = run_scenario(sc, seed, 0)
+    for c in names:
+        _build(run0, c, scenario)
+    meter = RateMeter()
+    cols = (TextColumn("[bold]montecarlo"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]} runs/s"), TimeElapsedColumn(),
+            TextColumn("left"), TimeRemainingColumn())  # fmt: skip
+    with Progress(*cols, transient=False) as bar:
+        task = bar.add_task("runs", total=spec.runs * len(names), rate="-")
+
+        def on_progress(done, total):
+            r = meter.rate(done)
+            bar.update(task, completed=done, rate=f"{r:.2f}" if r else "-")
+
+        try:
+            rows = run_campaign(Path(out), sc, spec, scheduler, resume, on_progress)
+        except CampaignError as e:
+            fail(str(e))
+    md = write_summary(Path(out), rows, spec, sc.vehicle, scenario)
+    write_headline(Path(out), campaign_headline(rows, spec, command_line(ctx)))
+    typer.echo(f"{len(rows)} rows in {Path(out) / 'runs.csv'}; summary: {md}")
+
+
+@app.command()
+def tune(
+    ctx: typer.Context,
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    controller: Annotated[str, typer.Option(help="built-in name or path/to/file.py:Class")] = (
+        "pfcc"
+    ),
+    trials: Annotated[int, typer.Option(help="trials in all (the first: the own gains)")] = 48,
+    draws: Annotated[int, typer.Option(help="training draws K per trial")] = 16,
+    seed: Annotated[int, typer.Option(help="master seed S of the training draws")] = 0,
+    sampler: Annotated[str, typer.Option(help="cmaes, tpe or nsga2")] = "cmaes",
+    generation: Annotated[int, typer.Option(help="trials per generation (0: CMA-ES's)")] = 0,
+    heldout: Annotated[int, typer.Option(help="held-out draws M for the best gains")] = 16,
+    heldout_seed: Annotated[
+        int | None, typer.Option(help="master seed of the held-out draws (default S + 1)")
+    ] = None,
+    batch: Annotated[int, typer.Option(help="runs per vmap batch")] = 8,
+    space: Annotated[
+        str | None, typer.Option(help="TOML file with a [space] table (default: the controller's)")
+    ] = None,
+    storage: Annotated[
+        str | None, typer.Option(help="Optuna storage URL (default: SQLite in DIR)")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="'inline' (default): in this process; 'local': a LocalCluster on "
+            "all cores; or a Dask scheduler address"
+        ),
+    ] = "inline",  # fmt: skip
+    out: Annotated[str, typer.Option(help="output directory")] = "results/tune",
+    resume: Annotated[bool, typer.Option("--resume", help="continue a killed study")] = False,
+    overrides: Overrides = None,
+) -> None:
+    """Tune a controller's gains on K draws (Optuna); writes DIR/gains.toml, trials.csv, report."""
+    from pathlib import Path
+
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.tune import TuneError, TuneSpec, run_tuning
+
+    sc = _load(scenario, overrides)
+    try:
+        spec = TuneSpec(controller, trials, draws, seed, sampler, generation, batch, heldout,
+                        heldout_seed)  # fmt: skip
+    except TuneError as e:
+        fail(str(e))
+    run0, _ = run_scenario(sc, seed, 0)
+    _build(run0, controller, scenario)  # refuse a broken controller before writing anything
+    command = command_line(ctx)
+    cols = (TextColumn("[bold]tune"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"),
+            TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())  # fmt: skip
+    with Progress(*cols, transient=False) as bar:
+        task = bar.add_task("runs", total=None)
+
+        def on_progress(done, total):
+            bar.update(task, completed=done, total=total)
+
+        try:
+            res = run_tuning(
+                Path(out), sc, spec, storage=storage,
+                scheduler=None if scheduler == "local" else scheduler, resume=resume,
+                space_file=space, command=command, source=scenario, on_progress=on_progress,
+            )  # fmt: skip
+        except TuneError as e:
+            bar.stop()
+            fail(str(e))
+    ok = sum(r["clean"] for r in res.heldout)
+    typer.echo(f"best: trial {res.best_number}, score {res.best_score:.6g}; held-out: "
+               f"{ok}/{len(res.heldout)} flown cleanly")  # fmt: skip
+    typer.echo(f"written {Path(out) / 'gains.toml'}, trials.csv, report.md")
+
+
+@app.command()
+def replay(
+    campaign: Annotated[str, typer.Argument(help="campaign directory")],
+    run: Annotated[int, typer.Option("--run", help="run index K")],
+    controller: Annotated[str | None, typer.Option(help="default: the campaign's first")] = None,
+    out: Annotated[str | None, typer.Option(help="output directory (default DIR/replay)")] = None,
+) -> None:
+    """Rerun run K of a campaign and write OUT/<controller>.nc as ``hfvlab run`` does."""
+    from pathlib import Path
+
+    import jax
+
+    from hfvlab.analysis.run_metrics import run_row
+    from hfvlab.campaign.campaign import CampaignError, load_campaign
+    from hfvlab.campaign.execute import simulate_padded
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.scenarios.build import build
+    from hfvlab.scenarios.load import ScenarioError, scenario_to_toml
+    from hfvlab.sim.solution import to_dataset, write_atomic
+    from hfvlab.vehicle.parameters import provenance_note
+
+    try:
+        sc, spec = load_campaign(Path(campaign))
+    except (CampaignError, ScenarioError) as e:
+        fail(str(e))
+    if not 0 <= run < spec.runs:
+        fail(f"--run: {run} is not a run of this campaign (0 to {spec.runs - 1})")
+    name = controller or spec.controllers[0]
+    run_sc, drawn = run_scenario(sc, spec.seed, run)
+    try:
+        b = build(run_sc, name, str(Path(campaign) / "scenario.toml"), check_initial=False)
+    except ScenarioError as e:
+        fail(str(e))
+    # the campaign's kernel (batch size, stop_at_event): identical numbers
+    recs_b, st_b = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
+    # the row's own numbers (metrics up to the first event), to compare with runs.csv
+    row = run_row(recs_b, st_b, 0, sc)
+    recs, st = jax.tree_util.tree_map(lambda a: a[0], (recs_b, st_b))
+    ds = to_dataset(
+        recs, st, b.controller, scenario_to_toml(run_sc),
+        extra_attrs={"vehicle_provenance": provenance_note(sc.vehicle), "campaign": campaign,
+                     "campaign_run": run, "campaign_seed": spec.seed,
+                     "uncertainty": str(b.uncertainty)},
+    )  # fmt: skip
+    path = write_atomic(ds, Path(out or Path(campaign) / "replay") / f"{b.controller.name}.nc")
+    typer.echo(f"run {run} (seed {drawn['seed']}), {name}: status {row['status']}; up to the "
+               f"first event (as runs.csv): IAE V = {row['iae_V']!r}, h = {row['iae_h']!r}, "
+               f"clean {row['clean']}; "
+               f"written {path}")  # fmt: skip

@@ -1,0 +1,90 @@
+"""Commands of the paper's study and of comparisons: reproduce, compare."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from hfvlab.cli._common import (
+    Overrides,
+    _load,
+    app,
+    command_line,
+    fail,
+)
+
+
+@app.command()
+def reproduce(
+    ctx: typer.Context,
+    out: Annotated[str, typer.Option(help="output directory")] = "results/paper",
+    scenario: Annotated[str, typer.Option(help="scenario TOML file")] = "scenarios/paper.toml",
+    overrides: Overrides = None,
+) -> None:
+    """The paper's study: PFCC, CICC, CIUC on the paper scenario; Figures 3-5, Tables 3-4."""
+    import time
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from hfvlab.analysis.status import write_headline
+    from hfvlab.analysis.study import run_study, study_headline, write_study
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    console = Console(stderr=True)
+    t0 = time.perf_counter()
+    with console.status("study") as status:
+        try:
+            runs = run_study(sc, scenario, progress=lambda m: status.update(f"study: {m}"))
+        except ScenarioError as e:
+            fail(str(e))
+        status.update("study: figures, tables, report")
+        report = write_study(Path(out), runs, sc, scenario, time.perf_counter() - t0)
+        write_headline(Path(out), study_headline(runs, command_line(ctx)))
+    for r in runs:
+        ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
+              if r.row["status"] != "ok" else "")  # fmt: skip
+        clean = "clean" if r.row["clean"] else "not clean"
+        typer.echo(f"{r.case:>5} {r.label:<13} {r.row['status']}{ev}, {clean}")
+    typer.echo(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
+
+
+@app.command()
+def compare(
+    scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
+    controllers: Annotated[
+        str, typer.Option(help="comma-separated built-in names or path/to/file.py:Class")
+    ] = "pfcc,cicc,ciuc",
+    out: Annotated[str, typer.Option(help="output directory")] = "results/compare",
+    overrides: Overrides = None,
+) -> None:
+    """Any controllers on one scenario: the study's tables (IAE, RMSE, MACA) and figures."""
+    import time
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from hfvlab.analysis.compare import build_all, parse_controllers, run_compare, write_compare
+    from hfvlab.scenarios.load import ScenarioError
+
+    sc = _load(scenario, overrides)
+    t0 = time.perf_counter()
+    try:
+        specs = parse_controllers(controllers)
+        # every controller is built and checked before anything runs or is written
+        builts = build_all(sc, specs, scenario)
+    except ScenarioError as e:
+        fail(str(e))
+    with Console(stderr=True).status("compare") as status:
+        runs = run_compare(builts, specs, progress=lambda m: status.update(f"compare: {m}"))
+        status.update("compare: figures, tables, report")
+        report = write_compare(Path(out), runs, sc, scenario, time.perf_counter() - t0)
+    for r in runs:
+        ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
+              if r.row["status"] != "ok" else "")  # fmt: skip
+        clean = "clean" if r.row["clean"] else "not clean"
+        typer.echo(f"{r.label:<13} {r.row['status']}{ev}, {clean}; IAE V = "
+                   f"{r.row['iae_V']:.4g} ft s, h = {r.row['iae_h']:.4g} ft s")  # fmt: skip
+    typer.echo(f"report: {report} ({time.perf_counter() - t0:.0f} s)")
