@@ -74,7 +74,6 @@ def command_line(ctx: typer.Context) -> str:
     reads the same however the command was called)."""
     import shlex
 
-
     parts = ["hfvlab", ctx.info_name]
     for p in ctx.command.params:
         v = ctx.params.get(p.name)
