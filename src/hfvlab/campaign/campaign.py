@@ -50,6 +50,21 @@ class CampaignSpec:
             raise CampaignError(f"--controllers: need distinct names (got {self.controllers})")
 
 
+def _read_meta(out: Path) -> dict:
+    """The campaign's ``campaign.json``, or a one-line :class:`CampaignError`."""
+    path = Path(out) / "campaign.json"
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise CampaignError(
+            f"{path}: not a campaign's campaign.json ({type(e).__name__})"
+        ) from None
+    keys = {"runs", "controllers", "seed", "batch"}
+    if not isinstance(meta, dict) or not keys <= set(meta):
+        raise CampaignError(f"{path}: not a campaign's campaign.json (needs {sorted(keys)})")
+    return meta
+
+
 def batches(spec: CampaignSpec, done: set[tuple[int, str]]) -> list[tuple[str, list[int]]]:
     """(controller, run indices) of the batches still to run: the aligned chunks
     [kB, (k+1)B) of each controller, less the runs already in the table."""
@@ -70,14 +85,18 @@ def prepare(out: Path, sc: Scenario, spec: CampaignSpec, resume: bool) -> tuple[
     if resume:
         if not (out / "campaign.json").exists():
             raise CampaignError(f"{out}: no campaign.json to resume (start without --resume)")
-        old = json.loads((out / "campaign.json").read_text())
+        old = _read_meta(out)
         for k, v in meta.items():
             if old.get(k) != v:
                 raise CampaignError(
                     f"{out / 'campaign.json'}: {k}: the campaign has {old.get(k)!r}, "
                     f"this call {v!r} (resume with the same arguments)"
                 )
-        if (out / "scenario.toml").read_text() != toml:
+        try:
+            old_toml = (out / "scenario.toml").read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            raise CampaignError(f"{out / 'scenario.toml'}: missing or unreadable") from None
+        if old_toml != toml:
             raise CampaignError(
                 f"{out / 'scenario.toml'}: the scenario differs from the campaign's "
                 "(resume with the same file and --set overrides)"
@@ -198,15 +217,15 @@ def execute(jobs: list[tuple], scheduler: str | None,
 
 def load_campaign(out: Path) -> tuple[Scenario, CampaignSpec]:
     """The base scenario and spec of the campaign in ``out``."""
-    import tomllib
-
     from hfvlab.scenarios.load import validate
 
     out = Path(out)
     if not (out / "campaign.json").exists():
         raise CampaignError(f"{out}: not a campaign directory (no campaign.json)")
-    meta = json.loads((out / "campaign.json").read_text())
-    sc = validate(tomllib.loads((out / "scenario.toml").read_text()), str(out / "scenario.toml"))
+    meta = _read_meta(out)
+    from hfvlab.scenarios.load import load_document
+
+    sc = validate(load_document(out / "scenario.toml"), str(out / "scenario.toml"))
     spec = CampaignSpec(meta["runs"], tuple(meta["controllers"]), meta["seed"], meta["batch"])
     return sc, spec
 

@@ -90,3 +90,31 @@ def command_line(ctx: typer.Context) -> str:
         else:
             parts.append(f"{opt} {shlex.quote(str(v))}")
     return " ".join(parts)
+
+
+def unwritable(path) -> str | None:
+    """Why the directory ``path`` cannot be written (None: it can), without creating it."""
+    import os
+    from pathlib import Path
+
+    p = Path(path)
+    probe = p
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        return f"{path}: {probe} is a file, not a directory"
+    if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
+        return f"{path}: {probe} is not writable"
+    return None
+
+
+def writable_dir(value):
+    """Typer callback of every --out: refuse, in one line, a directory that cannot be
+    written, before anything runs."""
+    if value is not None:
+        problem = unwritable(value)
+        if problem:
+            fail(f"--out: {problem}")
+    return value

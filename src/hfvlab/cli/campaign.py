@@ -13,7 +13,39 @@ from hfvlab.cli._common import (
     app,
     command_line,
     fail,
+    writable_dir,
 )
+
+
+def batch_that_fits(per_run: int, batch: int | None, runs: int, scheduler, resume_dir) -> int:
+    """The batch size: the one given (refused in one line if it does not fit), the
+    campaign's own on --resume, else 16 or as many runs as fit in memory. Every worker of a
+    LocalCluster (``scheduler`` None) holds a batch at once."""
+    import json
+    import os
+
+    from hfvlab.sim.budget import BudgetError, check_memory, largest_batch
+
+    workers = (os.cpu_count() or 1) if scheduler is None else 1
+    if batch is None and resume_dir is not None:
+        try:
+            batch = int(json.loads((resume_dir / "campaign.json").read_text())["batch"])
+        except (OSError, ValueError, KeyError, TypeError):
+            batch = None  # the campaign's own check says what is wrong with it
+    if batch is None:
+        fit = largest_batch(per_run * workers, 16)
+        if fit < 1:
+            try:
+                check_memory(per_run, workers)
+            except BudgetError as e:
+                fail(f"{e}")
+        return fit
+    if batch >= 1:
+        try:
+            check_memory(per_run * workers, min(batch, runs))
+        except BudgetError as e:
+            fail(f"--batch: {e}")
+    return batch
 
 
 @app.command()
@@ -25,7 +57,13 @@ def montecarlo(
         "pfcc"
     ),
     seed: Annotated[int, typer.Option(help="master seed S (run i: SeedSequence([S, i]))")] = 0,
-    batch: Annotated[int, typer.Option(help="runs per vmap batch B")] = 16,
+    batch: Annotated[
+        int | None,
+        typer.Option(
+            help="runs per vmap batch B (default: the campaign's on --resume, else "
+            "16 or as many as fit in memory)"
+        ),
+    ] = None,  # fmt: skip
     scheduler: Annotated[
         str | None,
         typer.Option(
@@ -33,7 +71,9 @@ def montecarlo(
             "'inline': in this process, without Dask"
         ),
     ] = None,  # fmt: skip
-    out: Annotated[str, typer.Option(help="campaign directory")] = "results/montecarlo",
+    out: Annotated[
+        str, typer.Option(help="campaign directory", callback=writable_dir)
+    ] = "results/montecarlo",
     resume: Annotated[bool, typer.Option("--resume", help="complete a stopped campaign")] = False,
     overrides: Overrides = None,
 ) -> None:
@@ -53,18 +93,21 @@ def montecarlo(
     from hfvlab.campaign.campaign import CampaignError, CampaignSpec, RateMeter, run_campaign
     from hfvlab.campaign.sampling import run_scenario
     from hfvlab.campaign.summary import campaign_headline, write_summary
+    from hfvlab.scenarios.build import built_run_bytes
 
     sc = _load(scenario, overrides)
     names = tuple(c.strip() for c in controllers.split(",") if c.strip())
+    if runs < 1:
+        fail(f"--runs: must be at least 1 (got {runs})")
+    # refuse a broken controller or scenario before anything is written
+    run0, _ = run_scenario(sc, seed, 0)
+    per_run = max(built_run_bytes(_build(run0, c, scenario)) for c in names)
+    batch = batch_that_fits(per_run, batch, runs, scheduler, Path(out) if resume else None)
     try:
         # a batch never needs more members than runs: padding would only cost time
         spec = CampaignSpec(runs, names, seed, min(batch, max(runs, 1)))
     except CampaignError as e:
         fail(str(e))
-    # refuse a broken controller or scenario before anything is written
-    run0, _ = run_scenario(sc, seed, 0)
-    for c in names:
-        _build(run0, c, scenario)
     meter = RateMeter()
     cols = (TextColumn("[bold]montecarlo"), BarColumn(), MofNCompleteColumn(),
             TextColumn("{task.fields[rate]} runs/s"), TimeElapsedColumn(),
@@ -115,7 +158,9 @@ def tune(
             "all cores; or a Dask scheduler address"
         ),
     ] = "inline",  # fmt: skip
-    out: Annotated[str, typer.Option(help="output directory")] = "results/tune",
+    out: Annotated[
+        str, typer.Option(help="output directory", callback=writable_dir)
+    ] = "results/tune",
     resume: Annotated[bool, typer.Option("--resume", help="continue a killed study")] = False,
     overrides: Overrides = None,
 ) -> None:
@@ -171,7 +216,10 @@ def replay(
     campaign: Annotated[str, typer.Argument(help="campaign directory")],
     run: Annotated[int, typer.Option("--run", help="run index K")],
     controller: Annotated[str | None, typer.Option(help="default: the campaign's first")] = None,
-    out: Annotated[str | None, typer.Option(help="output directory (default DIR/replay)")] = None,
+    out: Annotated[
+        str | None,
+        typer.Option(help="output directory (default DIR/replay)", callback=writable_dir),
+    ] = None,
 ) -> None:
     """Rerun run K of a campaign and write OUT/<controller>.nc as ``hfvlab run`` does."""
     from pathlib import Path

@@ -16,6 +16,7 @@ from hfvlab.cli._common import (
     _seed_list,
     app,
     fail,
+    writable_dir,
 )
 
 
@@ -111,7 +112,9 @@ def flyability(
     ),
     horizon: Annotated[float, typer.Option(help="prediction horizon [s]")] = 3.0,
     apply: Annotated[float, typer.Option(help="each plan is flown for this long [s]")] = 0.25,
-    out: Annotated[str | None, typer.Option(help="write OUT/flyability.csv and .png")] = None,
+    out: Annotated[
+        str | None, typer.Option(help="write OUT/flyability.csv and .png", callback=writable_dir)
+    ] = None,
     overrides: Overrides = None,
 ) -> None:
     """Can the scenario be flown at all? A receding-horizon pilot that knows the plant flown
@@ -163,7 +166,9 @@ def flyability(
 @app.command()
 def ablation(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
-    out: Annotated[str, typer.Option(help="output directory")] = "results/ablation",
+    out: Annotated[
+        str, typer.Option(help="output directory", callback=writable_dir)
+    ] = "results/ablation",
     overrides: Overrides = None,
 ) -> None:
     """PFCC: the working form, each switch off alone, and the printed form (one batch)."""

@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from hfvlab._io import write_text_atomic
-from hfvlab.cli._common import app, fail
+from hfvlab.cli._common import app, fail, writable_dir
 
 
 def _commit() -> str:
@@ -24,7 +24,9 @@ def _commit() -> str:
 
 @app.command()
 def docs(
-    out: Annotated[str, typer.Option(help="documentation directory")] = "docs",
+    out: Annotated[
+        str, typer.Option(help="documentation directory", callback=writable_dir)
+    ] = "docs",
     record: Annotated[
         list[str] | None,
         typer.Option(

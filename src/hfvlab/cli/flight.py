@@ -17,6 +17,7 @@ from hfvlab.cli._common import (
     _load,
     app,
     fail,
+    writable_dir,
 )
 
 
@@ -119,7 +120,9 @@ def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = T
 def run(
     scenario: Annotated[str, typer.Argument(help="scenario TOML file")],
     controller: ControllerOption = None,
-    out: Annotated[str, typer.Option(help="output directory")] = "results/run",
+    out: Annotated[
+        str, typer.Option(help="output directory", callback=writable_dir)
+    ] = "results/run",
     overrides: Overrides = None,
     plot: Annotated[bool, typer.Option("--plot", help="also write OUT/<controller>.png")] = False,
 ) -> None:
@@ -159,7 +162,9 @@ def run(
 
 @app.command("fixed-time")
 def fixed_time(
-    out: Annotated[str, typer.Option(help="output directory")] = "results/fixed_time",
+    out: Annotated[
+        str, typer.Option(help="output directory", callback=writable_dir)
+    ] = "results/fixed_time",
     decades_above: Annotated[int, typer.Option(help="largest error 10^N")] = 12,
 ) -> None:
     """The fixed-time filter (8) alone: settling time against initial error (Lemma 3)."""

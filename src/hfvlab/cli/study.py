@@ -12,13 +12,16 @@ from hfvlab.cli._common import (
     app,
     command_line,
     fail,
+    writable_dir,
 )
 
 
 @app.command()
 def reproduce(
     ctx: typer.Context,
-    out: Annotated[str, typer.Option(help="output directory")] = "results/paper",
+    out: Annotated[
+        str, typer.Option(help="output directory", callback=writable_dir)
+    ] = "results/paper",
     scenario: Annotated[str, typer.Option(help="scenario TOML file")] = "scenarios/paper.toml",
     overrides: Overrides = None,
 ) -> None:
@@ -57,7 +60,9 @@ def compare(
     controllers: Annotated[
         str, typer.Option(help="comma-separated built-in names or path/to/file.py:Class")
     ] = "pfcc,cicc,ciuc",
-    out: Annotated[str, typer.Option(help="output directory")] = "results/compare",
+    out: Annotated[
+        str, typer.Option(help="output directory", callback=writable_dir)
+    ] = "results/compare",
     overrides: Overrides = None,
 ) -> None:
     """Any controllers on one scenario: the study's tables (IAE, RMSE, MACA) and figures."""

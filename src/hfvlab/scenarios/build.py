@@ -20,6 +20,7 @@ from hfvlab.reference.envelopes import ENVELOPE_STATES, Envelopes, envelope_at
 from hfvlab.reference.prefilter import StepPrefilter, reference_at
 from hfvlab.scenarios.load import ScenarioError
 from hfvlab.scenarios.schema import Scenario
+from hfvlab.sim.budget import BudgetError, check_counts, check_memory, run_bytes
 from hfvlab.sim.closed_loop import SimSetup
 from hfvlab.sim.engine import SimConfig
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
@@ -181,6 +182,22 @@ def build(
     env = envelopes(sc)
     gm = sc.disturbances.gauss_markov
     sn = sc.disturbances.sinusoid
+    # steps and memory are known now, before anything large is allocated or compiled
+    try:
+        check_counts(sc.duration, sc.dt, sc.log_interval, gm.noise_period)
+        n_c = len(getattr(ctrl, "state_names", ()) or ())
+        n_diag = len(getattr(ctrl, "diagnostic_names", ()) or ())
+        check_memory(
+            run_bytes(
+                int(round(sc.duration / sc.dt)),
+                int(round(sc.log_interval / sc.dt)),
+                int(round(sc.duration / gm.noise_period)) + 2,
+                n_c,
+                n_diag,
+            )
+        )
+    except BudgetError as e:
+        raise ScenarioError(source, "duration", str(e)) from None
     noise = held_noise(k_noise, sc.duration, gm.noise_period)
 
     ctx = ScenarioContext(
@@ -236,6 +253,14 @@ def build(
     if check_initial:
         check_interface_and_initial(built, source)
     return built
+
+
+def built_run_bytes(b: Built) -> int:
+    """Peak bytes of one run of ``b`` (``hfvlab.sim.budget.run_bytes``)."""
+    cfg = b.config
+    n_diag = len(getattr(b.controller, "diagnostic_names", ()) or ())
+    return run_bytes(cfg.n_steps, cfg.log_every, int(b.setup.gauss_markov.noise.shape[0]),
+                     int(b.setup.c0.shape[0]), n_diag)  # fmt: skip
 
 
 def check_interface_and_initial(b: Built, source: str) -> None:

@@ -74,7 +74,12 @@ def parse_overrides(items: list[str] | None) -> list[tuple[str, object]]:
         if "=" not in it:
             raise ScenarioError("--set", it, "expected KEY=VALUE")
         k, v = it.split("=", 1)
-        out.append((k.strip(), _parse_value(v.strip())))
+        k = k.strip()
+        if not all(part and (part.replace("_", "").replace("-", "").isalnum())
+                   for part in k.split(".")):  # fmt: skip
+            raise ScenarioError("--set", it, "KEY must be a dotted path of names, such as "
+                                "faults.elevator1.sigma")  # fmt: skip
+        out.append((k, _parse_value(v.strip())))
     return out
 
 
@@ -115,11 +120,27 @@ def validate(doc: dict, source: str) -> Scenario:
 
 
 def load_document(path: str | Path) -> dict:
+    """The TOML document of a scenario file; any problem with the file is one
+    :class:`ScenarioError` line (missing, a directory, unreadable, not UTF-8, not TOML)."""
     p = Path(path)
+    if p.is_dir():
+        raise ScenarioError(str(path), "", "is a directory, not a scenario file")
     if not p.is_file():
         raise ScenarioError(str(path), "", "no such file")
     try:
-        return tomllib.loads(p.read_text())
+        data = p.read_bytes()
+    except OSError as e:
+        why = e.strerror or type(e).__name__
+        raise ScenarioError(str(path), "", f"cannot be read ({why})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(str(path), "", f"not UTF-8 text (byte {e.start}): a scenario is a "
+                                           "TOML text file") from None  # fmt: skip
+    if "\x00" in text:
+        raise ScenarioError(str(path), "", "holds NUL bytes: a scenario is a TOML text file")
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(str(path), "", f"not valid TOML ({e})") from None
 
