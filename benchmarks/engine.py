@@ -12,6 +12,7 @@ number of steps); pass --baseline-seconds to change it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -77,20 +78,31 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=300.0)
     ap.add_argument("--baseline-seconds", type=float, default=10.0)
     ap.add_argument("--controller", default="lqr")
+    ap.add_argument("--repeat", type=int, default=3, help="compiled runs timed (the best kept)")
     a = ap.parse_args()
     overrides = [f"duration={a.seconds}", f"controller={a.controller!r}".replace("'", '"'),
                  "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
                  "disturbances.sinusoid.enabled=false"]  # fmt: skip
     sc = load_scenario(os.path.join(ROOT, "scenarios", "paper.toml"), overrides)
     b = build(sc, check_initial=False)
-    t0 = time.perf_counter()
-    recs, st = simulate(b.controller, b.config, b.setup)
-    jax.block_until_ready(recs)
-    first = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    recs, st = simulate(b.controller, b.config, b.setup)
-    jax.block_until_ready(recs)
-    run = time.perf_counter() - t0
+    times = {}
+    # side by side in one process: RK4's later stages traced three times (the engine before
+    # stage_loop), then as one loop (the default)
+    for loop in (False, True):
+        cfg = dataclasses.replace(b.config, stage_loop=loop)
+        t0 = time.perf_counter()
+        recs, st = simulate(b.controller, cfg, b.setup)
+        jax.block_until_ready(recs)
+        first = time.perf_counter() - t0
+        runs = []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            recs, st = simulate(b.controller, cfg, b.setup)
+            jax.block_until_ready(recs)
+            runs.append(time.perf_counter() - t0)
+        times[loop] = (first - min(runs), min(runs), np.asarray(recs["x"]))
+    run = times[True][1]
+    same = np.array_equal(times[False][2], times[True][2])
     lqr_b = b if a.controller == "lqr" else build(sc, "lqr", check_initial=False)
     base_t, _ = python_baseline(lqr_b, a.baseline_seconds, sc.dt)
     base = base_t * a.seconds / a.baseline_seconds
@@ -98,8 +110,10 @@ def main() -> None:
         f"controller: {a.controller}, {a.seconds:g} s simulated at dt = {sc.dt * 1e3:g} ms "
         f"({int(round(a.seconds / sc.dt))} RK4 steps), cores: {os.cpu_count()}"
     )
-    print(f"engine compile time:            {first - run:8.2f} s")
-    print(f"engine wall time (compiled):    {run:8.2f} s")
+    for loop, label in ((False, "stages traced three times"), (True, "stage loop (default)")):
+        c, r, _ = times[loop]
+        print(f"{label:<27} compile {c:7.2f} s, compiled run {r:7.2f} s (best of {a.repeat})")
+    print(f"records of the two forms bit-identical: {same}")
     print(
         f"python RK4, numpy oracle + LQR: {base:8.2f} s (scaled from "
         f"{a.baseline_seconds:g} s of the same closed-loop LQR run)"

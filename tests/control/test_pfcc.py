@@ -90,6 +90,7 @@ def test_working_form_flies_through_the_paper_fault():
     assert abs(z[-1, 1]) < 0.5 * abs(z[np.argmax(after), 1])
 
 
+@pytest.mark.slow  # the full 300 s is the point: the faults at 100 s, the sinusoids at 200 s
 def test_working_form_keeps_every_envelope_on_the_full_paper_scenario():
     """The paper scenario as §5 gives it, full length (300 s): seed 0's +-30 % uncertainty,
     the Gauss-Markov disturbances (17), the faults from 100 s and the sinusoids from 200 s.

@@ -97,8 +97,11 @@ def test_a_run_too_long_or_too_fine_is_refused_before_it_is_built(tmp_path):
     _one_line_refusal(["run", str(PAPER), "--set", "duration=1e7"], tmp_path,
                       f"exceed the cap of {MAX_COUNT}")  # fmt: skip
     # 1e6 s at 1 ms: 1e9 steps (under the cap), 1e8 records of ~90 numbers, twice: ~150 GB
-    line = _one_line_refusal(["run", str(PAPER), "--set", "duration=1e6"], tmp_path,
-                             "are available: raise log_interval, or shorten duration")
+    line = _one_line_refusal(
+        ["run", str(PAPER), "--set", "duration=1e6"],
+        tmp_path,
+        "are available: raise log_interval, or shorten duration",
+    )
     assert "GB per run" in line
 
 

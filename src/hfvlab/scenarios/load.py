@@ -91,7 +91,10 @@ def _format_loc(loc) -> str:
         elif p in ("function-after", "function-before") or "[" in str(p):
             continue
         else:
-            parts.append(str(p))
+            text = str(p)
+            # a key of odd characters is quoted, so that the message stays one line
+            ok = text and text.isprintable() and not any(c.isspace() for c in text)
+            parts.append(text if ok else repr(text))
     return ".".join(parts)
 
 

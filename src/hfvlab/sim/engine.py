@@ -49,7 +49,7 @@ from hfvlab.sim.closed_loop import (
     exo_at,
     split_state,
 )
-from hfvlab.sim.rk4 import rk4_step
+from hfvlab.sim.rk4 import rk4_step, rk4_step_looped
 
 __all__ = [
     "N_GM", "N_PLANT", "Carry", "SimConfig", "SimSetup", "Status", "STATUS_CODES",
@@ -94,6 +94,9 @@ class SimConfig:
     # end the run (in a batch: the batch) once it has had its first event (envelope left,
     # constraint violated or diverged); the records after it repeat the last one logged
     stop_at_event: bool = False
+    # RK4's three later stages as one loop (sim.rk4.rk4_step_looped): the controller is
+    # compiled once per step instead of three times (docs/decisions.md)
+    stage_loop: bool = True
 
 
 def _bad_state(x):
@@ -156,7 +159,8 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
 
         def step(carry: Carry, exs):
             z, held, out_h, n, div_t, ev_t, ev_state = carry
-            ex0, exh, ex1 = exs  # at t, t + dt/2, t + dt
+            # at t, and the later stages': t + dt/2, t + dt (stage_loop: stacked, 3 of them)
+            ex0, ex_later = exs
             t = n * dt
             if sampled:
                 # the controller runs only at its sample instants (lax.cond: a single run
@@ -176,8 +180,11 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
                     o = evaluate_controller(ctrl, setup, tt, zz, held, ex)
                     return closed_loop(setup, tt, zz, o, ex)[0]
 
-            k1, pos, _ = closed_loop(setup, t, z, out, ex0)
-            z_new = rk4_step(stage, t, z, dt, k1, stage_args=(exh, ex1))
+            k1, pos, dist = closed_loop(setup, t, z, out, ex0)
+            if cfg.stage_loop:
+                z_new = rk4_step_looped(stage, t, z, dt, k1, ex_later)
+            else:
+                z_new = rk4_step(stage, t, z, dt, k1, stage_args=ex_later)
             # envelope at the first stage: strictly inside (-k_L, k_H) is required
             env = ex0.env
             outside = constrained & ((out.s <= -env.k_L) | (out.s >= env.k_H) |
@@ -191,29 +198,29 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
             keep = frozen | bad
             z_next = jnp.where(keep, z, z_new)
             held_next = jnp.where(keep, held, jnp.stack([pos["Phi"], pos["delta_e"]]))
-            return Carry(z_next, held_next, out, n + 1, div_t, ev_t, ev_state), None
+            # what the block records of its first step (the state the step starts from)
+            logged = (z, out, pos, dist)
+            return Carry(z_next, held_next, out, n + 1, div_t, ev_t, ev_state), logged
 
         L = cfg.log_every
         half = jnp.arange(2 * L + 1) * 0.5  # stage times of a block, in steps
 
+        # stage times of step j of a block, as indices of its half-step grid: 2j + 1 twice
+        # (t + dt/2), 2j + 2 (t + dt)
+        later = 2 * np.arange(L)[:, None] + np.array([1, 1, 2])[None, :]
+
         def block(carry: Carry, _):
-            z, held, out_h, n = carry.z, carry.held, carry.out, carry.n
-            t = n * dt
-            exb = ex_at(setup, (n + half) * dt)
-            ex0 = pick(exb, 0)
-            if sampled:  # the output in force during the step that starts at t
-                out = jax.lax.cond(
-                    (n % cfg.control_every) == 0,
-                    lambda: evaluate_controller(ctrl, setup, t, z, held, ex0),
-                    lambda: out_h,
-                )
+            t = carry.n * dt
+            exb = ex_at(setup, (carry.n + half) * dt)
+            ex0 = pick(exb, slice(0, 2 * L, 2))
+            if cfg.stage_loop:
+                ex_later = pick(exb, later)
             else:
-                out = evaluate_controller(ctrl, setup, t, z, held, ex0)
-            _, pos, dist = closed_loop(setup, t, z, out, ex0)
-            rec = _record(setup, t, z, out, pos, dist, ex0)
-            xs = (pick(exb, slice(0, 2 * L, 2)), pick(exb, slice(1, 2 * L, 2)),
-                  pick(exb, slice(2, 2 * L + 1, 2)))  # fmt: skip
-            carry, _ = jax.lax.scan(step, carry, xs, length=L)
+                ex_later = (pick(exb, slice(1, 2 * L, 2)), pick(exb, slice(2, 2 * L + 1, 2)))
+            carry, logged = jax.lax.scan(step, carry, (ex0, ex_later), length=L)
+            # the record of the block: its first step's state and signals, as the step saw them
+            z, out, pos, dist = pick(logged, 0)
+            rec = _record(setup, t, z, out, pos, dist, pick(ex0, 0))
             return carry, rec
 
         return jax.lax.scan(block, carry, None, length=n_blocks)

@@ -22,3 +22,26 @@ def rk4_step(f, t, z, dt, k1=None, stage_args=None):
     k3 = call(t + 0.5 * dt, z + 0.5 * dt * k2, half)
     k4 = call(t + dt, z + dt * k3, full)
     return z + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def rk4_step_looped(f, t, z, dt, k1, stage_args):
+    """:func:`rk4_step` with its three later stages as one ``lax.scan``: the stage function
+    is traced once instead of three times, so a closed loop whose stage is a whole
+    controller compiles to a third of the stages' code. ``stage_args`` holds the arguments
+    of the three stages stacked on a leading axis of 3 (t + dt/2, t + dt/2, t + dt). The
+    arithmetic and its order are those of :func:`rk4_step`:
+    z + (dt / 6) (((k1 + 2 k2) + 2 k3) + k4)."""
+    import jax
+    import jax.numpy as jnp
+
+    c = jnp.array([0.5, 0.5, 1.0])
+    w = jnp.array([2.0, 2.0, 1.0])
+
+    def body(carry, xs):
+        k_prev, acc = carry
+        ci, wi, ex = xs
+        k = f(t + ci * dt, z + ci * dt * k_prev, ex)
+        return (k, acc + wi * k), None
+
+    (_, acc), _ = jax.lax.scan(body, (k1, k1), (c, w, stage_args))
+    return z + (dt / 6.0) * acc
