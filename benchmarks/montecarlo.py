@@ -43,6 +43,7 @@ def main() -> None:
     ap.add_argument("--controller", default="pfcc")
     ap.add_argument("--sizes", default="1,16,64,256")
     ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--batches", default=None, help="several batch sizes, e.g. 1,4,16")
     ap.add_argument("--duration", type=float, default=None, help="override the duration [s]")
     ap.add_argument(
         "--stop-at-event",
@@ -67,20 +68,24 @@ def main() -> None:
     print(f"single run (this process, compiled): {single:.2f} s")
 
     client, cluster = local_cluster()  # the campaign's own: one pinned worker per CPU
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     print(
         f"{'N':>5} {'batch':>5} {'wall [s]':>9} {'runs/min':>9} {'per run [s]':>11} "
-        f"{'vs single':>9}"
+        f"{'core-s/run / single':>20}"
     )
     try:
-        for n in [int(x) for x in a.sizes.split(",")]:
-            spec = CampaignSpec(n, (a.controller,), 0, min(a.batch, n))
+        batch_sizes = [int(x) for x in a.batches.split(",")] if a.batches else [a.batch]
+        for n, bs in [(int(x), bs) for bs in batch_sizes for x in a.sizes.split(",")]:
+            spec = CampaignSpec(n, (a.controller,), 0, min(bs, n))
             with tempfile.TemporaryDirectory() as d:
                 t0 = time.perf_counter()
                 run_campaign(Path(d) / "mc", sc, spec, scheduler=cluster.scheduler_address)
                 wall = time.perf_counter() - t0
+            # the campaign's cost per run in core-seconds (all workers busy) against a single
+            # compiled run's
             print(
                 f"{n:>5} {spec.batch:>5} {wall:>9.1f} {60 * n / wall:>9.1f} {wall / n:>11.2f} "
-                f"{wall / n / single:>9.2f}",
+                f"{cores * wall / n / single:>20.2f}",
                 flush=True,
             )
         peaks = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
@@ -91,8 +96,8 @@ def main() -> None:
         cluster.close()
     print(f"peak memory, this process: {_maxrss_mib():.0f} MiB")
     print(
-        "per-run cost 'vs single' counts the whole campaign (scheduling, compile in the "
-        "first, metrics, CSV) per run, on all cores, against one compiled single run"
+        "campaign core-seconds per run / single run: the whole campaign (scheduling, compile "
+        "in the first, metrics, CSV) times the cores, per run, against one compiled single run"
     )
 
 

@@ -311,7 +311,7 @@ def test_bad_drag_weight_refused():
 @pytest.mark.parametrize("bad,msg", [
     ("gains.pfcc.braking_accel=[0.15]", "braking_accel must be"),
     ("gains.pfcc.braking_accel=[0.0, 1.0]", "braking_accel must be"),
-    ("gains.pfcc.braking_accel=0.15", "braking_accel must be"),
+    ("gains.pfcc.braking_accel=0.15", "braking_accel: Input should be a valid list"),
     ("gains.pfcc.braking_target_rate_deg_s=-1.0", "braking_target_rate_deg_s must be"),
 ])  # fmt: skip
 def test_bad_braking_refused(bad, msg):
@@ -320,3 +320,17 @@ def test_bad_braking_refused(bad, msg):
     # refused whether pitch_braking is on or not
     with pytest.raises(ScenarioError, match=msg):
         build(load_scenario(PAPER, ["duration=0.1", bad]))
+
+
+def test_a_gain_of_the_wrong_type_is_refused_in_one_line():
+    """PFCCGains types every parameter: a string for a rate, or an unknown filter start."""
+    from hfvlab.scenarios.load import ScenarioError
+
+    for bad, msg in (
+        ('gains.pfcc.kappa_V1="fast"', "kappa_V1: Input should be a valid number"),
+        ('gains.pfcc.filter_init="later"', "filter_init: Input should be"),
+        ("gains.pfcc.pitch_braking=3", "pitch_braking: Input should be a valid"),
+    ):
+        with pytest.raises(ScenarioError, match=msg) as e:
+            build(load_scenario(PAPER, ["duration=0.1", bad]))
+        assert "\n" not in str(e.value)

@@ -55,10 +55,11 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import jax
 import jax.numpy as jnp
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 from hfvlab._small import small_dot as _dot
 from hfvlab.control.asymmetric_blf import asymmetric_blf
@@ -166,6 +167,66 @@ WORKING_OPTIONS = dict(
     braking_accel=[0.1201, 3.506],
     braking_target_rate_deg_s=0.00984,
 )
+
+
+class PFCCGains(BaseModel):
+    """The types of PFCC's parameters (``[gains.pfcc]``), checked on every resolve: a gain of
+    the wrong type is refused in one line before anything is built. The defaults of each form
+    are :data:`PAPER_GAINS`, :data:`WORKING_GAINS`, :data:`WORKING_OPTIONS` and the switches."""
+
+    model_config = ConfigDict(extra="forbid", strict=False)
+
+    form: Literal["printed", "working"]
+    kappa_V1: float
+    kappa_V2: float
+    kappa_h1: float
+    kappa_h2: float
+    kappa_gamma1: float
+    kappa_gamma2: float
+    kappa_alpha1: float
+    kappa_alpha2: float
+    kappa_Q1: float
+    kappa_Q2: float
+    p: float
+    q: float
+    nu: float
+    eps: float
+    c1_gamma: float
+    c1_alpha: float
+    c1_Q: float
+    c2: float
+    ell: float
+    c_x: float
+    c_u: float
+    sigma_x: float
+    sigma_u: float
+    tau1: float
+    tau2: float
+    iota1: float
+    iota2: float
+    p1: float
+    q1: float
+    filter_speed_gamma: float
+    filter_speed_alpha: float
+    filter_speed_Q: float
+    xi0: float
+    vartheta0: float
+    observer_omega: float | list[float]
+    observer_init: Literal["zero", "measured"]
+    cross_weight: float
+    elevator_drag_weight: float
+    exact_inversion: bool
+    weighted_cross_terms: bool
+    leak_to_nominal: bool
+    normalized_adaptation: bool
+    disturbance_observer: bool
+    smooth_compensator: bool
+    pitch_braking: bool
+    partial_drag_feedforward: bool
+    filter_init: Literal["command", "state"]
+    eps_chi: float
+    braking_accel: list[float]
+    braking_target_rate_deg_s: float
 
 
 FILTERS = ("gamma", "alpha", "Q")
@@ -336,6 +397,12 @@ class PFCC(AbstractController):
         else:
             for k, v in WORKING_GAINS.items():
                 out[k] = given.get(k, v)
+        try:
+            PFCCGains.model_validate(out)
+        except ValidationError as e:
+            err = e.errors()[0]
+            where = ".".join(str(x) for x in err["loc"])
+            raise ControllerError(f"{where}: {err['msg']} (got {err.get('input')!r})") from None
         return out
 
     def init(self, ctx, prm: dict):
