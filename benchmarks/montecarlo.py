@@ -58,14 +58,19 @@ def main() -> None:
 
     b = build(sc, a.controller, a.scenario)
     jax.block_until_ready(simulate(b.controller, b.config, b.setup))  # compile
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     jax.block_until_ready(simulate(b.controller, b.config, b.setup))
     single = time.perf_counter() - t0
+    # the core-seconds of the single run: XLA may spread one run over several cores, which
+    # a campaign's pinned workers cannot, so its cost is its CPU time, not its wall time
+    single_cpu = time.process_time() - c0
     print(
         f"machine: {os.cpu_count()} cores; scenario {a.scenario}, {sc.duration:g} s at "
         f"dt = {sc.dt:g} s, controller {a.controller}"
     )
-    print(f"single run (this process, compiled): {single:.2f} s")
+    print(
+        f"single run (this process, compiled): {single:.2f} s wall, {single_cpu:.2f} core-seconds"
+    )
 
     client, cluster = local_cluster()  # the campaign's own: one pinned worker per CPU
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
@@ -85,7 +90,7 @@ def main() -> None:
             # compiled run's
             print(
                 f"{n:>5} {spec.batch:>5} {wall:>9.1f} {60 * n / wall:>9.1f} {wall / n:>11.2f} "
-                f"{cores * wall / n / single:>20.2f}",
+                f"{cores * wall / n / single_cpu:>20.2f}",
                 flush=True,
             )
         peaks = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)

@@ -87,12 +87,12 @@ class Killed(Exception):
 
 
 def _spec():
-    return TuneSpec("pfcc", trials=8, draws=2, seed=0, generation=4, batch=4, heldout=2)
+    return TuneSpec("pfcc", trials=8, draws=2, seed=0, generation=4, batch=2, heldout=2)
 
 
 def test_tune_ends_writes_its_files_and_a_killed_study_resumes_to_the_same_trials(tmp_path):
-    """8 trials x 2 draws on the 20-s variant: two generations of 4 trials, each two vmap
-    batches of 4 runs. The killed study stops after the second generation's runs have flown
+    """8 trials x 2 draws on the 20-s variant: two generations of 4 trials, each four vmap
+    batches of 2 runs. The killed study stops after the second generation's runs have flown
     and before its trials are told, as a kill during a generation leaves it."""
     sc = load_scenario(PAPER, SHORT)
     full = run_tuning(tmp_path / "full", sc, _spec())

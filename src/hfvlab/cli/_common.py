@@ -118,3 +118,20 @@ def writable_dir(value):
         if problem:
             fail(f"--out: {problem}")
     return value
+
+
+def progress_bar(label: str, rate: str):
+    """A Rich progress bar of runs with the elapsed time and the ETA; ``rate`` is the text
+    beside the count (it may name a task field, ``{task.fields[rate]}``)."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    cols = (TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TextColumn(rate),
+            TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())  # fmt: skip
+    return Progress(*cols, transient=False)

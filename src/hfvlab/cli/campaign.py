@@ -13,6 +13,7 @@ from hfvlab.cli._common import (
     app,
     command_line,
     fail,
+    progress_bar,
     writable_dir,
 )
 
@@ -80,15 +81,6 @@ def montecarlo(
     """Monte Carlo campaign: N runs per controller, resumable; writes DIR/runs.csv, summary."""
     from pathlib import Path
 
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )  # fmt: skip
-
     from hfvlab.analysis.status import write_headline
     from hfvlab.campaign.campaign import CampaignError, CampaignSpec, RateMeter, run_campaign
     from hfvlab.campaign.sampling import run_scenario
@@ -109,10 +101,7 @@ def montecarlo(
     except CampaignError as e:
         fail(str(e))
     meter = RateMeter()
-    cols = (TextColumn("[bold]montecarlo"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("{task.fields[rate]} runs/s"), TimeElapsedColumn(),
-            TextColumn("left"), TimeRemainingColumn())  # fmt: skip
-    with Progress(*cols, transient=False) as bar:
+    with progress_bar("montecarlo", "{task.fields[rate]} runs/s") as bar:
         task = bar.add_task("runs", total=spec.runs * len(names), rate="-")
 
         def on_progress(done, total):
@@ -167,15 +156,6 @@ def tune(
     """Tune a controller's gains on K draws (Optuna); writes DIR/gains.toml, trials.csv, report."""
     from pathlib import Path
 
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
     from hfvlab.campaign.sampling import run_scenario
     from hfvlab.tune import TuneError, TuneSpec, run_tuning
 
@@ -186,11 +166,13 @@ def tune(
     except TuneError as e:
         fail(str(e))
     run0, _ = run_scenario(sc, seed, 0)
-    _build(run0, controller, scenario)  # refuse a broken controller before writing anything
+    # refuse a broken controller, or batches that do not fit, before writing anything
+    from hfvlab.scenarios.build import built_run_bytes
+
+    batch_that_fits(built_run_bytes(_build(run0, controller, scenario)), batch, batch,
+                    scheduler if scheduler != "local" else None, None)  # fmt: skip
     command = command_line(ctx)
-    cols = (TextColumn("[bold]tune"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"),
-            TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())  # fmt: skip
-    with Progress(*cols, transient=False) as bar:
+    with progress_bar("tune", "runs") as bar:
         task = bar.add_task("runs", total=None)
 
         def on_progress(done, total):

@@ -144,7 +144,7 @@ WORKING_GAINS = dict(
     filter_speed_gamma=0.7853, filter_speed_alpha=43.01, filter_speed_Q=287.2,
     c1_gamma=0.7309, c1_alpha=0.2549, c1_Q=0.9263,
     # one observer bandwidth per channel (V, h, gamma, alpha, Q) [rad/s]; the altitude
-    # channel's must be fast against the sinusoid of §5, which acts on h_dot from 200 s
+    # channel's must be fast against the sinusoid of §5 on h_dot
     observer_omega=[11.79, 28.09, 7.417, 2.33, 2.572],
     cross_weight=0.0637,
     elevator_drag_weight=0.03786,
