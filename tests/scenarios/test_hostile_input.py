@@ -179,3 +179,19 @@ def test_any_bytes_load_as_a_document_or_are_refused_in_one_line(tmp_path_factor
         assert str(e).startswith(str(f)) and "\n" not in str(e)
     else:
         assert isinstance(doc, dict)
+
+
+@pytest.mark.parametrize("key,value,needle", [
+    ("duration", math.inf, "duration: must be a finite number"),
+    ("log_interval", math.inf, "log_interval: must be a finite number"),
+    ("control_period", math.inf, "control_period: must be a finite number"),
+    ("seed", 10**30, "seed: Input should be less than or equal to"),
+])  # fmt: skip
+def test_infinite_steps_and_huge_seeds_are_refused_in_one_line(key, value, needle):
+    """Found by reading the validators after the property test: round(inf) raised an
+    OverflowError, and a seed beyond 64 bits reached the PRNG."""
+    doc = copy.deepcopy(BASE)
+    doc[key] = value
+    with pytest.raises(ScenarioError, match=needle) as e:
+        validate(doc, "gen.toml")
+    assert "\n" not in str(e.value)

@@ -337,7 +337,8 @@ class Scenario(Strict):
     dt: float = Field(1e-3, gt=0, description="integration step [s]")
     log_interval: float = Field(0.01, gt=0, description="logging period [s]")
     control_period: float = Field(0.0, ge=0, description="0: continuous-time; else ZOH [s]")
-    seed: int = Field(0, ge=0, description="draws the uncertainty and the disturbance noise")
+    seed: int = Field(0, ge=0, le=2**63 - 1,
+                      description="draws the uncertainty and the disturbance noise")  # fmt: skip
     controller: ControllerSpec = Field(default_factory=ControllerSpec)
     initial: Initial = Field(default_factory=Initial)
     reference: ReferenceSpec = Field(default_factory=ReferenceSpec)
@@ -371,6 +372,10 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _steps(self):
+        for name in ("duration", "dt", "log_interval", "control_period"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name}: must be a finite number (got {getattr(self, name)})")
+
         def divides(a, b):
             n = round(a / b)
             return n >= 1 and abs(n * b - a) <= 1e-9 * max(a, 1.0)
