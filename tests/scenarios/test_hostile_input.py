@@ -145,7 +145,9 @@ def _none_to_remove(v):
     return v is None
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(st.lists(st.tuples(NAMES, VALUES), max_size=4))
 def test_any_document_loads_or_is_refused_in_one_line(edits):
     doc = copy.deepcopy(BASE)
@@ -168,7 +170,7 @@ def test_any_document_loads_or_is_refused_in_one_line(edits):
         assert math.isfinite(sc.duration) and sc.duration > 0
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(st.binary(max_size=64))
 def test_any_bytes_load_as_a_document_or_are_refused_in_one_line(tmp_path_factory, data):
     f = tmp_path_factory.mktemp("b") / "x.toml"
