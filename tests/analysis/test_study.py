@@ -147,3 +147,28 @@ def test_fig5_marks_the_indices_a_short_run_does_not_define():
 
     assert missing_bars([56.8, float("nan"), float("nan")]) == [1, 2]
     assert missing_bars([1.0, 0.0, 2.5]) == []
+
+
+def test_a_status_line_reports_the_clean_flag_and_its_figures():
+    """A report's bullet carries the clean flag; a run too short for the figures says so
+    instead of printing "n/a %" (values made up here)."""
+    import math as m
+
+    from hfvlab.analysis.study import status_line
+
+    margins = {f"margin_{x}": 0.1 for x in ("V", "h", "gamma", "alpha", "Q")}
+    short = dict(
+        status="left_envelope",
+        event_state="Q",
+        event_time=0.02,
+        clean=False,
+        stop_share=m.nan,
+        maca_delta_e_dot=m.nan,
+        maca_Phi_dot=m.nan,
+        **margins,
+    )
+    assert "clean: no (the run ended within its first samples)" in status_line("cicc", short)
+    full = dict(short, status="ok", event_time=m.inf, stop_share=0.174,
+                maca_delta_e_dot=55.24, maca_Phi_dot=2.018)  # fmt: skip
+    line = status_line("pfcc", full)
+    assert "clean: no (at a stop 17.4 % of the time, MACA δ̇e 55.24 deg/s, Φ̇ 2.018 1/s)" in line

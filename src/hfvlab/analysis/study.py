@@ -121,9 +121,14 @@ def status_line(name: str, row: dict) -> str:
           if math.isfinite(row["event_time"]) else "")  # fmt: skip
     margins = ", ".join(f"{x} {_f(row['margin_' + x])}" for x in ("V", "h", "gamma", "alpha", "Q"))
     clean = "yes" if row.get("clean") else "no"
-    quality = (f"clean: {clean} (at a stop {_f(100 * row['stop_share'], '.3g')} % of the time, "
-               f"MACA δ̇e {_f(row['maca_delta_e_dot'])} deg/s, Φ̇ {_f(row['maca_Phi_dot'])} 1/s)"
-               if "stop_share" in row else "")  # fmt: skip
+    if "stop_share" not in row:
+        quality = ""
+    elif not math.isfinite(row["stop_share"]):
+        quality = f"clean: {clean} (the run ended within its first samples)"
+    else:
+        quality = (f"clean: {clean} (at a stop {_f(100 * row['stop_share'], '.3g')} % of the "
+                   f"time, MACA δ̇e {_f(row['maca_delta_e_dot'])} deg/s, Φ̇ "
+                   f"{_f(row['maca_Phi_dot'])} 1/s)")  # fmt: skip
     return f"* {name}: **{row['status']}**{ev}; {quality}; smallest envelope margins {margins}"
 
 
