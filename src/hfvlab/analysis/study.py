@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import jax
 import numpy as np
 
 from hfvlab._io import write_text_atomic
@@ -95,6 +96,7 @@ def fly(builts, labels: list[tuple[str, str]], exo_for: str | None = None) -> li
     The runs labelled ``exo_for`` also carry the exogenous disturbances of their case
     (``exo_dist_*``, for Fig. 3)."""
     recs, st = simulate_many(builts[0].controller, builts[0].config, [b.setup for b in builts])
+    recs, st = jax.device_get((recs, st))  # to the host once, not per run and metric
     out = []
     for i, ((case, label), b) in enumerate(zip(labels, builts, strict=True)):
         msc = b.scenario

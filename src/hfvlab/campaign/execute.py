@@ -13,6 +13,8 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 
+import jax
+
 from hfvlab.analysis.run_metrics import run_row
 from hfvlab.control.registry import get_controller
 from hfvlab.scenarios.build import build
@@ -68,6 +70,9 @@ def run_batch(scenario_toml: str, controller: str, indices: list[int], master: i
     ``gains``: optional gains per run (see :func:`build_runs`)."""
     sc, runs = build_runs(scenario_toml, controller, indices, master, gains)
     recs, st = simulate_padded([b for b, _ in runs], batch, sc.montecarlo.stop_at_event)
+    # to the host once: indexing device arrays per run and per metric cost more than the
+    # metrics themselves
+    recs, st = jax.device_get((recs, st))
     rows = []
     for k, (i, (b, drawn)) in enumerate(zip(indices, runs, strict=True)):
         row = {"run": int(i), "controller": controller, **run_row(recs, st, k, sc)}
