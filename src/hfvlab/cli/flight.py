@@ -84,7 +84,8 @@ def trim(
 
 
 def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = True):
-    """Run one scenario with one controller; write DIR/<controller>.nc; return the Dataset."""
+    """Run one scenario with one controller; write DIR/<controller>.nc; return the Dataset,
+    the wall time, the path and the run's summary (``analysis.run_metrics.summary``)."""
     import time
     from pathlib import Path
 
@@ -113,7 +114,7 @@ def run_one(sc, controller: str | None, source: str, out_dir, progress: bool = T
     path = None
     if out_dir is not None:
         path = write_atomic(ds, Path(out_dir) / f"{b.controller.name}.nc")
-    return ds, wall, path
+    return ds, wall, path, q
 
 
 @app.command()
@@ -132,10 +133,7 @@ def run(
     sc = _load(scenario, overrides)
     console = Console(stderr=True)
     with console.status(f"running {scenario} ({sc.duration:g} s simulated)"):
-        ds, wall, path = run_one(sc, controller, scenario, out)
-    from hfvlab.analysis.run_metrics import actuator_limits, summary
-
-    s = summary(ds, actuator_limits(sc), sc.acceptance)
+        ds, wall, path, s = run_one(sc, controller, scenario, out)
     extra = ""
     if "envelope_state" in ds.attrs:
         extra += f" ({ds.attrs['envelope_state']} at t = {ds.attrs['envelope_time']:.3f} s)"
