@@ -2,8 +2,11 @@
 scenario (300 s, dt = 1 ms), the per-run cost relative to one single run, and peak memory.
 
 Campaigns run through one LocalCluster (a worker pinned to each core, as `hfvlab montecarlo`
-starts it) kept for all N, so that the workers compile once; the first campaign's time
-includes that compile. The single run is ``hfvlab.sim.engine.simulate`` in this process,
+starts it) kept for all N, so that the workers compile once. A warm-up campaign of one batch
+per worker comes first, untimed in the ratios, and its wall time is printed: it is the
+compile, or its load from the persistent cache (hfvlab._cache), which a machine pays once.
+``--no-warmup`` leaves it out, and the first campaign's time then includes it.
+The single run is ``hfvlab.sim.engine.simulate`` in this process,
 after its compile. Peak memory is the largest resident set of each worker (ru_maxrss) and of
 this process. Prints its figures; not a test.
 
@@ -45,6 +48,7 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--batches", default=None, help="several batch sizes, e.g. 1,4,16")
     ap.add_argument("--duration", type=float, default=None, help="override the duration [s]")
+    ap.add_argument("--no-warmup", action="store_true", help="time the first compile too")
     ap.add_argument(
         "--stop-at-event",
         action="store_true",
@@ -80,6 +84,16 @@ def main() -> None:
     )
     try:
         batch_sizes = [int(x) for x in a.batches.split(",")] if a.batches else [a.batch]
+        for bs in [] if a.no_warmup else batch_sizes:
+            spec = CampaignSpec(cores * bs, (a.controller,), 0, bs)
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                run_campaign(Path(d) / "mc", sc, spec, scheduler=cluster.scheduler_address)
+                print(
+                    f"warm-up, {cores * bs} runs in batches of {bs} (the compile or its load "
+                    f"from the cache included): {time.perf_counter() - t0:.1f} s",
+                    flush=True,
+                )
         for n, bs in [(int(x), bs) for bs in batch_sizes for x in a.sizes.split(",")]:
             spec = CampaignSpec(n, (a.controller,), 0, min(bs, n))
             with tempfile.TemporaryDirectory() as d:
@@ -101,8 +115,9 @@ def main() -> None:
         cluster.close()
     print(f"peak memory, this process: {_maxrss_mib():.0f} MiB")
     print(
-        "campaign core-seconds per run / single run: the whole campaign (scheduling, compile "
-        "in the first, metrics, CSV) times the cores, per run, against one compiled single run"
+        "campaign core-seconds per run / single run: the whole campaign (scheduling, build, "
+        "metrics, CSV; the compile too with --no-warmup) times the cores, per run, against "
+        "one compiled single run"
     )
 
 

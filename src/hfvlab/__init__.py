@@ -13,6 +13,9 @@ And it fixes JAX's random-bit generation to the "partitionable" threefry (the de
 JAX 0.5 on, not before; pyproject.toml allows 0.4.30): the noise of (17) is then the same
 for a seed on every JAX version allowed, and a shortened run sees the start of a longer
 run's noise (disturbances.gauss_markov.held_noise).
+
+Last, it turns on JAX's persistent compilation cache (:mod:`hfvlab._cache`): a loop compiled
+once is loaded, not compiled again, by the next process that flies it.
 """
 
 from hfvlab._xla_flags import add_small_loop_flag
@@ -23,5 +26,9 @@ import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_threefry_partitionable", True)
+
+from hfvlab._cache import enable_compilation_cache  # noqa: E402
+
+enable_compilation_cache()
 
 __version__ = "0.1.0"

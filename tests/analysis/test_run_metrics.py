@@ -18,8 +18,11 @@ PAPER = ROOT / "scenarios" / "paper.toml"
 
 
 def test_run_prints_and_stores_the_clean_flag_and_its_figures(tmp_path):
+    # the band off: with it, seed 0 leaves the V envelope at its start (docs/status.md), and
+    # this test is about the figures of a whole flight that rides its stops
     r = CliRunner().invoke(app, ["run", str(PAPER), "--out", str(tmp_path), "--set",
-                                 "duration=20"])  # fmt: skip
+                                 "duration=20", "--set", "initial.engage_rate_delta_deg=0",
+                                 "--set", "initial.engage_rate_Phi=0"])  # fmt: skip
     assert r.exit_code == 0, r.output
     ds = xr.open_dataset(tmp_path / "pfcc.nc")
     # recomputed from the stored series by the definitions (hfvlab.analysis.metrics)

@@ -22,8 +22,11 @@ def test_order_from_ratio_inverts_a_power_law(p):
 
 def test_lqr_loop_converges_at_rk4_order():
     """The LQR reference loop is smooth (no limit reached on this scenario), so its logged
-    trajectories converge at RK4's order 4 (dt = 10, 5, 2.5 ms over 2 s)."""
-    sc = load_scenario(ROOT / "scenarios" / "lqr_nominal.toml", ["duration=2", "dt=0.01"])
+    trajectories converge at RK4's order 4 (dt = 10, 5, 2.5 ms over 2 s). The engagement
+    band is off: its edge is a kink in t, as a limit is, and lowers the observed order."""
+    sc = load_scenario(ROOT / "scenarios" / "lqr_nominal.toml", [
+        "duration=2", "dt=0.01", "initial.engage_rate_delta_deg=0",
+        "initial.engage_rate_Phi=0"])  # fmt: skip
     res = step_size_study(sc, factors=(1, 2, 4))
     assert [r["status"] for r in res["rows"]] == ["ok"] * 3
     assert res["t_compared"] == 2.0

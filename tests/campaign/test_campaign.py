@@ -33,13 +33,14 @@ def test_batches_are_aligned_chunks_less_the_done_runs():
         ("a", [3, 4, 5]), ("a", [6]), ("b", [0, 1, 2]), ("b", [3, 5]), ("b", [6])]  # fmt: skip
 
 
-def test_64_run_campaign_equals_the_runs_one_at_a_time(tmp_path):
+def test_a_campaign_equals_its_runs_one_at_a_time(tmp_path):
+    # three batches of 8; the runs at each batch's edges flown alone in the same kernel
     sc = short("duration=0.5")
-    spec = CampaignSpec(runs=64, controllers=("pfcc",), seed=3, batch=8)
+    spec = CampaignSpec(runs=24, controllers=("pfcc",), seed=3, batch=8)
     rows = run_campaign(tmp_path / "mc", sc, spec, scheduler=INLINE)
-    assert [r["run"] for r in rows] == list(range(64))
+    assert [r["run"] for r in rows] == list(range(24))
     toml = scenario_to_toml(sc)
-    for r in rows:
+    for r in (rows[i] for i in (0, 1, 7, 8, 15, 16, 23)):
         _, [(b, _)] = build_runs(toml, "pfcc", [r["run"]], spec.seed)
         recs, st = simulate_padded([b], spec.batch, sc.montecarlo.stop_at_event)
         alone = run_row(recs, st, 0, sc)

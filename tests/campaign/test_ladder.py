@@ -119,6 +119,11 @@ def test_verdict_words_follow_the_numbers():
                               ["cicc", "ciuc"])  # fmt: skip
     assert text[0] == "PFCC has the lowest IAE: the claim is contradicted at L5."
     assert "vs cicc: 0/12 draws" in text[1]
+    # two levels, one of each outcome: one sentence, its clauses joined
+    mixed = best + [{**r, "level": "L4"} for r in worse]
+    text = comparison_verdict(mixed, ["L4", "L5"], ("iae_V", "iae_h"), "has the lowest IAE",
+                              "pfcc", ["cicc", "ciuc"])  # fmt: skip
+    assert text[0] == "PFCC has the lowest IAE: the claim holds at L5; it is contradicted at L4."
     # too few draws to tell: 3 of 3 wins have p = 0.25
     few = _synthetic(True, n=3)
     assert outcome({"cicc": paired(few, "L5", "iae_V", "pfcc", "cicc")}) == "undecided"
@@ -171,3 +176,49 @@ def test_wilson_is_the_score_interval():
     assert lo == 0.0 and hi == pytest.approx(z * z / (10 + z * z), rel=1e-12)
     assert math.isnan(wilson(0, 0)[0])
     assert np.isfinite(hi)
+
+
+def test_run_ladder_flies_each_run_and_checks_each_ceiling_as_jobs(tmp_path):
+    """A two-level ladder (one fixed level, one random of 3 draws) flown inline: one row per
+    level x controller x draw, each equal to the run built and flown alone (the engine's
+    single-run path, an independent route through build and simulate); the ceiling is the
+    count of flyable draws; ladder_runs.csv keeps every row."""
+    import csv
+
+    from hfvlab.analysis.run_metrics import run_row
+    from hfvlab.campaign.ladder import LadderSpec, flyable, run_ladder
+    from hfvlab.campaign.ladder_report import write_ladder_runs
+    from hfvlab.campaign.sampling import run_scenario
+    from hfvlab.scenarios.build import build
+    from hfvlab.sim.engine import simulate
+
+    spec = LadderSpec.model_validate({
+        "seed": 1000, "draws": 3, "table_order": ["A", "B"], "level": [
+            {"name": "A", "title": "fixed", "random": False,
+             "set": ["montecarlo.uncertainty_bound=0"]},
+            {"name": "B", "title": "random", "random": True, "set": []},
+        ]})  # fmt: skip
+    sc = load_scenario(PAPER, ["duration=0.3"])
+    res = run_ladder(sc, spec, ("lqr",), scheduler="inline", source=PAPER)
+    assert [(r["level"], r["run"]) for r in res.rows] == [("A", 0), ("B", 0), ("B", 1), ("B", 2)]
+    lv = {level.name: level for level in res.levels}
+    for r in res.rows:
+        run_sc, _ = run_scenario(lv[r["level"]].scenario, spec.seed, r["run"])
+        b = build(run_sc, "lqr")
+        recs, st = simulate(b.controller, b.config, b.setup)
+        one = run_row(jax_tree_first(recs), jax_tree_first(st), 0, run_sc)
+        assert r["status"] == one["status"]
+        assert r["iae_V"] == pytest.approx(one["iae_V"], rel=1e-9)
+    for name, level in lv.items():
+        n_fly = sum(flyable(level.scenario, spec.seed, i) for i in range(level.runs))
+        assert res.ceiling[name] == (n_fly, level.runs)
+    path = write_ladder_runs(tmp_path / "ladder_runs.csv", res.rows)
+    back = list(csv.DictReader(path.open()))
+    assert [(r["level"], int(r["run"])) for r in back] == [(r["level"], r["run"]) for r in res.rows]
+
+
+def jax_tree_first(tree):
+    """A single run's records as a batch of one (run_row indexes a batch)."""
+    import jax
+
+    return jax.tree_util.tree_map(lambda a: np.asarray(a)[None], tree)

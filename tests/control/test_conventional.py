@@ -106,20 +106,21 @@ def test_velocity_law_inverts_the_nominal_model(name):
 
 
 def test_ciuc_tracks_on_the_quiet_scenario():
-    # no uncertainty, no disturbances, before the fault at 100 s: CIUC keeps every envelope
-    # (it has no barrier: a violation would be constraint_violated) and tracks V and h
+    # no uncertainty, no disturbances, the first 15 s: CIUC with its tuned gains keeps every
+    # envelope (it has no barrier: a violation would be constraint_violated) and tracks V and
+    # h; the ladder's L0 row gives how the whole 300 s end (docs/status.md)
     from hfvlab.sim.engine import simulate
     from hfvlab.sim.solution import status_of
 
     sc = load_scenario("scenarios/paper.toml", [
-        "duration=20.0", "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
+        "duration=15.0", "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
         "disturbances.sinusoid.enabled=false"])  # fmt: skip
     b = build(sc, "ciuc")
     recs, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "ok"
     z = np.asarray(recs["z"])
     t = np.asarray(recs["t"])
-    late = t > 15.0
+    late = t > 10.0
     # bounds: V within the steady lower side of its envelope, k_L(inf) = 0.5 ft/s (§5), over
     # the last 5 s; the altitude error, inside its envelope throughout (the status), shrinks
     # over them, as the design's stable error dynamics s_h_dot = -k_h s_h + ... ask

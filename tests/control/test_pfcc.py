@@ -44,6 +44,12 @@ def _inside_every_envelope(recs):
         assert np.all((-kL[:, j] < s[:, j]) & (s[:, j] < kH[:, j])), x
 
 
+#: the engagement band off (hfvlab.sim.closed_loop.engaged): the start the diagnosis of the
+#: working form measured. With the band, seed 0's plant leaves the V envelope at its start
+#: under every controller of the study (docs/status.md)
+NO_BAND = ["initial.engage_rate_delta_deg=0", "initial.engage_rate_Phi=0"]
+
+
 def _working_defaults(overrides):
     """The paper scenario flown by the working form's own defaults (``WORKING_GAINS``), not
     by the tuned [gains.pfcc] of scenarios/paper.toml: what these tests measured."""
@@ -101,14 +107,15 @@ def test_working_form_flies_through_the_paper_fault():
 
 
 @pytest.mark.slow  # the full 300 s is the point: the faults at 100 s, the sinusoids at 200 s
-def test_working_form_keeps_every_envelope_on_the_full_paper_scenario():
+def test_working_form_keeps_every_envelope_on_the_full_paper_scenario_without_the_band():
     """The paper scenario as §5 gives it, full length (300 s): seed 0's +-30 % uncertainty,
-    the Gauss-Markov disturbances (17), the faults from 100 s and the sinusoids from 200 s.
+    the Gauss-Markov disturbances (17), the faults from 100 s and the sinusoids from 200 s,
+    with the engagement band off (``NO_BAND``).
     Every s_x strictly inside (-k_L, k_H) at every logged step, and V, h track the +1000 ft/s
     and +3000 ft steps. A narrow pass (docs/notebook/2026-12-19-pfcc-diagnosis.md §3, "A wider
     search"): measured
     smallest margins 0.0033 ft/s (V, 117 s) and 0.015 ft (h, 115 s)."""
-    t, z, row = _working_form_run([], row=True)
+    t, z, row = _working_form_run(NO_BAND, row=True)
     assert t[-1] == pytest.approx(300.0)
     # it keeps the envelopes by slamming its actuators, so it is not a clean flight: the
     # [acceptance] defaults are 1 % of the time at a stop and 5 deg/s of MACA of delta_e_dot
@@ -160,12 +167,12 @@ def test_pitch_braking_keeps_the_filter_input_within_the_braking_curve():
     asks for more nose-up attack-angle rate than the braking curve allows, and reaches it.
     (With the gains before the wider search, pitch_braking off lost this start at 0.019 s;
     with the gains now the start holds without it, and what the switch still does is on the
-    whole run: docs/notebook/2026-12-19-pfcc-diagnosis.md §2.)"""
+    whole run: docs/notebook/2026-12-19-pfcc-diagnosis.md §2.) The band is off, as there."""
     import jax
 
     from hfvlab.vehicle.decomposition import alpha_regressors
 
-    b = build(_working_defaults(["duration=1.5"]))
+    b = build(_working_defaults(["duration=1.5", *NO_BAND]))
     recs, st = simulate(b.controller, b.config, b.setup)
     assert status_of(st)["status"] == "ok"
     _inside_every_envelope(recs)

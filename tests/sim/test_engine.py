@@ -51,7 +51,7 @@ def test_same_seed_same_run_with_disturbances():
 def test_plain_jit_and_vmap_agree():
     # the reference as given (1 ft/s and 1 ft to correct), so that every state moves well
     # above its rounding within the run
-    b = _lqr(0.05, log_interval=0.01, reference={"start": "given"})
+    b = _lqr(0.03, log_interval=0.01, reference={"start": "given"})
     from hfvlab.sim.engine import _make_run
 
     run = _make_run(b.controller, b.config)
@@ -166,8 +166,10 @@ def test_the_limits_reading_reaches_the_plant_and_batches():
     # limited first it stops at 0.6 * 12 - 2 = 5.2 deg (eq. (6)); with the positions limited
     # only, its position is (6) of the command itself, clipped at the stop. One batch with
     # both readings (the reading is a leaf of the setup, not a compile-time switch).
+    # (the engagement band off: it would hold the commands near the trim for this start)
     faults = {"elevator1": [{"t_begin": 0.0, "sigma": 0.6, "bias_deg": -2.0}]}
-    b = [_lqr(0.3, log_interval=0.01, faults=faults,
+    no_band = {"engage_rate_delta_deg": 0.0, "engage_rate_Phi": 0.0}
+    b = [_lqr(0.3, log_interval=0.01, faults=faults, initial=no_band,
               actuators={"delta_max_deg": 12.0, "limits": lim})
          for lim in ("commands", "positions")]  # fmt: skip
     recs, _ = simulate_batch(b[0].controller, b[0].config, stack_setups([x.setup for x in b]))

@@ -159,3 +159,25 @@ def test_tune_a_user_controller_file_from_the_command_line(tmp_path):
                                    str(tmp_path / "none")])  # fmt: skip
     assert bad.exit_code == 2 and "--trials" in bad.output
     assert not (tmp_path / "none").exists()
+
+
+def test_from_defaults_drops_only_the_tuned_controllers_gains():
+    """``hfvlab tune --from-defaults`` (tune.tuner.without_gains): the search starts at the
+    controller's code defaults, whatever the scenario's [gains.NAME] says; the tables of the
+    other controllers stay as they are (scenarios/paper.toml holds all four)."""
+    from hfvlab.control.registry import get_controller
+    from hfvlab.scenarios.load import load_scenario
+    from hfvlab.tune.tuner import without_gains
+
+    sc = load_scenario("scenarios/paper.toml")
+    assert {"pfcc", "cicc", "ciuc", "lqdob"} <= set(sc.gains)
+    out = without_gains(sc, "cicc")
+    assert "cicc" not in out.gains
+    assert {k: out.gains[k] for k in ("pfcc", "ciuc", "lqdob")} == {
+        k: sc.gains[k] for k in ("pfcc", "ciuc", "lqdob")
+    }
+    ctrl = get_controller("cicc")
+    assert ctrl.resolve_params(out.params_for("cicc", "cicc")) == ctrl.resolve_params({})
+    picked = sc.model_copy(update={"controller": sc.controller.model_copy(
+        update={"name": "cicc", "params": {"k_V": 1.0}})})  # fmt: skip
+    assert without_gains(picked, "cicc").controller.params == {}

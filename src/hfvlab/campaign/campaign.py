@@ -191,21 +191,26 @@ def run_campaign(
     return sort_rows(rows, ctrls)
 
 
-def execute(jobs: list[tuple], scheduler: str | None,
-            on_rows: Callable[[int, list[dict]], None]) -> None:  # fmt: skip
-    """Run each job, the arguments of :func:`hfvlab.campaign.execute.run_batch`, and pass
-    (job index, its rows) to ``on_rows`` as it finishes: in this process (``"inline"``, in
-    order), on a LocalCluster of all cores (None), or through the Dask scheduler at an
-    address."""
+def execute(
+    jobs: list[tuple],
+    scheduler: str | None,
+    on_rows: Callable[[int, list[dict]], None],
+    fn: Callable = run_batch,
+) -> None:
+    """Run each job, the arguments of ``fn`` (default
+    :func:`hfvlab.campaign.execute.run_batch`), and pass (job index, its result) to
+    ``on_rows`` as it finishes: in this process (``"inline"``, in order), on a LocalCluster
+    of all cores (None), or through the Dask scheduler at an address. ``fn`` must be a
+    module-level function, so that it pickles to a worker."""
     if scheduler == INLINE:
         for k, job in enumerate(jobs):
-            on_rows(k, run_batch(*job))
+            on_rows(k, fn(*job))
         return
     from dask.distributed import as_completed
 
     client, cluster = _client(scheduler)
     try:
-        futures = [client.submit(run_batch, *job, pure=False) for job in jobs]
+        futures = [client.submit(fn, *job, pure=False) for job in jobs]
         index = {f.key: k for k, f in enumerate(futures)}
         for fut in as_completed(futures):
             on_rows(index[fut.key], fut.result())

@@ -135,51 +135,81 @@ def flyable(sc: Scenario, master: int, index: int) -> bool:
     return scenario_authority(run_sc, step=1.0, source="ladder").feasible
 
 
+def ceiling_batch(scenario_toml: str, master: int, indices: list[int]) -> list[bool]:
+    """:func:`flyable` of each of ``indices``: a unit of work for a worker."""
+    sc = validate(tomllib.loads(scenario_toml), "scenario.toml")
+    return [flyable(sc, master, i) for i in indices]
+
+
+def ladder_job(kind: str, args: tuple):
+    """One job of the ladder: ``("runs", run_batch's arguments)`` or ``("ceiling",
+    ceiling_batch's arguments)``."""
+    from hfvlab.campaign.execute import run_batch
+
+    return run_batch(*args) if kind == "runs" else ceiling_batch(*args)
+
+
+#: draws per ceiling job (a check takes under a second)
+CEILING_CHUNK = 8
+
+
 def run_ladder(
     sc: Scenario,
     spec: LadderSpec,
     controllers=CONTROLLERS,
     draws: int | None = None,
-    batch: int = 4,
+    batch: int = 1,
     scheduler: str | None = None,
     source: str = "scenario",
     on_progress: Callable[[int, int, str], None] | None = None,
 ) -> LadderResult:
-    """Fly every level with every controller; ``on_progress(done, total, what)``.
+    """Fly every level with every controller and check its ceiling, all as jobs of one
+    executor; ``on_progress(done, total, what)``.
 
+    ``batch``: runs per vmap batch, the same at every level, so that each worker compiles
+    one loop per controller. A batch ends once each of its runs has had its first event, so
+    the default of one run lets every run stop at its own (docs/decisions.md).
     ``scheduler`` as :func:`hfvlab.campaign.campaign.execute` (None: a LocalCluster)."""
     n = spec.draws if draws is None else draws
     lv = levels(sc, spec, n, source)
     jobs, meta = [], []
     for level in lv:
         toml = scenario_to_toml(level.scenario)
-        b = min(batch, level.runs)
         for c in controllers:
-            for k in range(0, level.runs, b):
-                idx = list(range(k, min(k + b, level.runs)))
-                jobs.append((toml, c, idx, spec.seed, b))
+            for k in range(0, level.runs, batch):
+                idx = list(range(k, min(k + batch, level.runs)))
+                jobs.append(("runs", (toml, c, idx, spec.seed, batch)))
                 meta.append(level.name)
-    total = sum(level.runs for level in lv) * len(controllers)
+    for level in lv:  # the checks last: they fill the workers while the last runs fly
+        toml = scenario_to_toml(level.scenario)
+        for k in range(0, level.runs, CEILING_CHUNK):
+            jobs.append(("ceiling", (toml, spec.seed, list(range(k, min(k + CEILING_CHUNK,
+                                                                      level.runs))))))  # fmt: skip
+            meta.append(level.name)
+    n_runs = sum(level.runs for level in lv) * len(controllers)
+    total = n_runs + sum(level.runs for level in lv)
     rows: list[dict] = []
+    flags: dict[str, list[bool]] = {level.name: [] for level in lv}
     if on_progress:
-        on_progress(0, total, "runs")
+        on_progress(0, total, "runs and ceiling")
 
-    def finished(k, new_rows):
-        for r in new_rows:
-            rows.append({"level": meta[k], **r})
+    def finished(k, result):
+        if jobs[k][0] == "runs":
+            for r in result:
+                rows.append({"level": meta[k], **r})
+        else:
+            flags[meta[k]].extend(bool(x) for x in result)
         if on_progress:
-            on_progress(len(rows), total, "runs")
+            done = len(rows) + sum(len(v) for v in flags.values())
+            on_progress(done, total, "runs and ceiling")
 
-    execute(jobs, scheduler, finished)
+    execute(jobs, scheduler, finished, fn=ladder_job)
     order = {level.name: j for j, level in enumerate(lv)}
     corder = {c: j for j, c in enumerate(controllers)}
     rows.sort(key=lambda r: (order[r["level"]], corder[r["controller"]], r["run"]))
     res = LadderResult(lv, rows)
-    for j, level in enumerate(lv):
-        ok = sum(flyable(level.scenario, spec.seed, i) for i in range(level.runs))
-        res.ceiling[level.name] = (ok, level.runs)
-        if on_progress:
-            on_progress(j + 1, len(lv), "ceiling")
+    for level in lv:
+        res.ceiling[level.name] = (sum(flags[level.name]), level.runs)
     return res
 
 

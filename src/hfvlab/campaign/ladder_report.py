@@ -54,14 +54,32 @@ def rates_table(table: list[dict], res: LadderResult) -> str:
     return "\n".join(lines) + "\n"
 
 
+def write_ladder_runs(path: Path, rows: list[dict]) -> Path:
+    """Every run of the ladder, one row each: its level, then the columns of a campaign's
+    ``runs.csv`` (status, event, metrics, clean, the draw)."""
+    import csv
+    import io
+
+    from hfvlab._io import write_text_atomic
+
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, restval="", lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    return write_text_atomic(Path(path), buf.getvalue())
+
+
 def write_ladder(out: Path, res: LadderResult, spec: LadderSpec, controllers,
                  draws: int) -> tuple[list[str], dict]:  # fmt: skip
-    """Write ladder.csv, fig6_ladder.png, fig7_tradeoff.png and the ladder tables into
-    ``out``; return the report's section on them (Markdown lines) and the ladder's part of
-    the study's headline (its rates per level and the verdict's sentences)."""
+    """Write ladder.csv, ladder_runs.csv (one row per run), fig6_ladder.png,
+    fig7_tradeoff.png and the ladder tables into ``out``; return the report's section on
+    them (Markdown lines) and the ladder's part of the study's headline (its rates per level
+    and the verdict's sentences)."""
     out = Path(out)
     table = ladder_table(res, controllers)
     write_ladder_csv(out / "ladder.csv", table)
+    write_ladder_runs(out / "ladder_runs.csv", res.rows)
     names = [lv.name for lv in res.levels]
     note = f"{draws} held-out draws per random level, master seed {spec.seed}"
     fig6 = fig6_ladder(table, names, controllers, out / "fig6_ladder.png", note)

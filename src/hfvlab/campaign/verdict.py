@@ -141,9 +141,8 @@ def comparison_verdict(rows: list[dict], levels: list[str], metrics: tuple[str, 
         out.append(f"{lv}: {verdict}; " + "; ".join(parts) + ".")
     groups = {v: [lv for lv in levels if summary[lv] == v] for v in
               ("holds", "contradicted", "undecided")}  # fmt: skip
-    head = [f"{claimant.upper()} {what}:"]
-    for v, text in (("holds", "holds at"), ("contradicted", "is contradicted at"),
-                    ("undecided", "is undecided at")):  # fmt: skip
-        if groups[v]:
-            head.append(f"the claim {text} {', '.join(groups[v])}.")
-    return [" ".join(head)] + [f"  {s}" for s in out]
+    clauses = [f"{text} {', '.join(groups[v])}" for v, text in (
+        ("holds", "holds at"), ("contradicted", "is contradicted at"),
+        ("undecided", "is undecided at")) if groups[v]]  # fmt: skip
+    head = f"{claimant.upper()} {what}: the claim " + "; it ".join(clauses) + "."
+    return [head] + [f"  {s}" for s in out]

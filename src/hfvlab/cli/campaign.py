@@ -151,6 +151,14 @@ def tune(
         str, typer.Option(help="output directory", callback=writable_dir)
     ] = "results/tune",
     resume: Annotated[bool, typer.Option("--resume", help="continue a killed study")] = False,
+    from_defaults: Annotated[
+        bool,
+        typer.Option(
+            "--from-defaults",
+            help="search from the controller's own defaults, ignoring the scenario's "
+            "[gains.NAME] and [controller.params] for it",
+        ),
+    ] = False,
     overrides: Overrides = None,
 ) -> None:
     """Tune a controller's gains on K draws (Optuna); writes DIR/gains.toml, trials.csv, report."""
@@ -158,8 +166,14 @@ def tune(
 
     from hfvlab.campaign.sampling import run_scenario
     from hfvlab.tune import TuneError, TuneSpec, run_tuning
+    from hfvlab.tune.tuner import without_gains
 
     sc = _load(scenario, overrides)
+    if from_defaults:
+        try:
+            sc = without_gains(sc, controller)
+        except TuneError as e:
+            fail(str(e))
     try:
         spec = TuneSpec(controller, trials, draws, seed, sampler, generation, batch, heldout,
                         heldout_seed)  # fmt: skip

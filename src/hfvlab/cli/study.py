@@ -44,6 +44,7 @@ def reproduce(
 ) -> None:
     """The paper's study: the ladder of difficulty on held-out draws with its verdicts, and
     the seed-0 runs of PFCC, CICC, CIUC (Figures 3-5, Tables 3-4)."""
+    import threading
     import time
     from pathlib import Path
 
@@ -56,6 +57,7 @@ def reproduce(
     from hfvlab.campaign.ladder_report import write_ladder
     from hfvlab.control.base import ControllerError
     from hfvlab.control.registry import get_controller
+    from hfvlab.scenarios.build import build
     from hfvlab.scenarios.load import ScenarioError
 
     sc = _load(scenario, overrides)
@@ -76,23 +78,42 @@ def reproduce(
         fail(f"--controllers: {e}")
     console = Console(stderr=True)
     t0 = time.perf_counter()
-    with console.status("study") as status:
+    # the seed-0 runs fly in this process while the workers fly the ladder: both cores busy
+    seed0: dict = {}
+
+    def fly_seed0():
         try:
-            runs = run_study(sc, scenario, progress=lambda m: status.update(f"study: {m}"))
-        except ScenarioError as e:
-            fail(str(e))
+            seed0["runs"] = run_study(sc, scenario)
+        except Exception as e:  # raised again, or said in one line, by the main thread
+            seed0["error"] = e
+
+    try:  # a scenario that cannot build is refused before anything flies
+        for c in dict.fromkeys([*names, "pfcc", "cicc", "ciuc"]):
+            build(sc, c, scenario)
+    except ScenarioError as e:
+        fail(str(e))
+
     with progress_bar("ladder", "runs") as bar:
         task = bar.add_task("ladder runs", total=None)
 
         def on_progress(done, total, what):
             bar.update(task, completed=done, total=total, description=f"ladder {what}")
 
+        worker = threading.Thread(target=fly_seed0, name="seed-0 runs", daemon=True)
+        worker.start()
         try:
             res = run_ladder(sc, spec, names, n, scheduler=None if scheduler == "local"
                              else scheduler, source=scenario, on_progress=on_progress)  # fmt: skip
         except ScenarioError as e:
             bar.stop()
             fail(str(e))
+        bar.update(task, description="seed-0 runs")
+        worker.join()
+    if isinstance(seed0.get("error"), ScenarioError):
+        fail(str(seed0["error"]))
+    if "error" in seed0:
+        raise seed0["error"]
+    runs = seed0["runs"]
     with console.status("study: figures, tables, report"):
         section, head = write_ladder(Path(out), res, spec, names, n)
         report = write_study(Path(out), runs, sc, scenario, time.perf_counter() - t0, section)

@@ -30,10 +30,14 @@ further diagnostics (fixed keys, scalar values) to log.
     Discrete switches are left out, so that every trial compiles the same loop. The default
     is empty: such a controller is tuned with ``--space FILE``.
 
-The bumpless start, one rule for every built-in controller: at t = 0 the commands are the
-actuator positions the vehicle already has, and what the controller has not yet seen is
-taken up at the speed of its own loops, never as a step.
+The bumpless start, one rule for every controller: at t = 0 the commands are the actuator
+positions the vehicle already has, and what the controller has not yet seen is taken up
+gradually, never as a step.
 
+* the engine engages every controller through a band about the trim positions
+  (:func:`hfvlab.sim.closed_loop.engaged`): command j stays within r_j t of its trim until
+  that band spans the actuator's range (``[initial] engage_rate_delta_deg = 50``,
+  ``engage_rate_Phi = 0.5``: 5 deg and 0.05 in the first 0.1 s, the bounds of the study);
 * the reference starts at the measured outputs (``[reference] start = "measured"``), so the
   tracking errors are zero at t = 0;
 * command filters start at their commands (``filter_init = "command"``);
@@ -44,9 +48,10 @@ taken up at the speed of its own loops, never as a step.
   bandwidth;
 * adaptive estimates start where they add nothing (CIUC's theta = 0, PFCC's xi = 1).
 
-``tests/control/test_bumpless.py`` checks it per controller on the full paper scenario, and
-the tuner's score counts the actuators' moves over the first ``[acceptance] start_window``.
-PFCC's printed form is the exception: its laws are zero at Z = 0 (docs/reference/pfcc.md).
+The band bounds what reaches the actuators; the other items keep the laws from asking for
+a step. The band adds no state, and an observer reads the positions the band lets through.
+``tests/control/test_bumpless.py`` checks the start per built-in controller on the full
+paper scenario.
 
 Contract: ``compute`` must be traceable by ``jax.jit`` and ``jax.vmap`` (no Python control
 flow on traced values) and return outputs of fixed shapes.

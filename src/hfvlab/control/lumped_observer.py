@@ -11,6 +11,7 @@ l2 = omega^2): d_hat follows a constant d_x with the dynamics omega^2 / (s + ome
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -43,6 +44,10 @@ def model_at(nominal, x, Phi, delta_e):
     )  # fmt: skip
 
 
+# compiled once per process: evaluated op by op, the model was most of a run's build
+_MODEL_AT = jax.jit(model_at)
+
+
 def initial_estimate(how: str, nominal, x0, u0, xdot0=None):
     """d_hat(0) (5,) of the observer, by the rule ``how``:
 
@@ -55,7 +60,8 @@ def initial_estimate(how: str, nominal, x0, u0, xdot0=None):
       once, which steps the commands when the plant is out of its nominal trim;
     * ``"zero"``: 0.
     """
-    m = model_at(nominal, jnp.asarray(x0), u0[0], u0[1])
+    m = _MODEL_AT(nominal, jnp.asarray(x0, dtype=jnp.float64), jnp.asarray(u0[0], jnp.float64),
+                  jnp.asarray(u0[1], jnp.float64))  # fmt: skip
     if how == "at_rest":
         return -m
     if how == "measured":

@@ -264,6 +264,7 @@ def build(
             amp_h=f64(sn.amp_h), omega=f64(sn.omega),
         ),
         x0=f64(x0), u_held0=f64(u0), c0=f64(c0), cparams=cparams,
+        engage_rates=f64([D(ini.engage_rate_delta_deg)] * 2 + [ini.engage_rate_Phi]),
     )  # fmt: skip
     built = Built(sc, ctrl, cfg, setup, ctx, sigma)
     if check_initial:

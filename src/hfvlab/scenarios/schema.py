@@ -35,6 +35,15 @@ class Initial(Strict):
         "perturbed coefficients): the vehicle in steady level flight at t = 0, its actuators "
         "at their trim positions",
     )
+    engage_rate_delta_deg: float = Field(
+        50.0,
+        ge=0,
+        description="[deg/s] bumpless engagement (hfvlab.control.base): each elevator command "
+        "stays within this rate times t of its trim until that band spans its range; 0: none",
+    )
+    engage_rate_Phi: float = Field(
+        0.5, ge=0, description="[1/s] the same for the Phi command; 0: none"
+    )
 
     @field_validator("eta")
     @classmethod

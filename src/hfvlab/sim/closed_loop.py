@@ -3,9 +3,10 @@
 State integrated: z = [plant x (9), Gauss-Markov disturbances (10), controller state (n_c)].
 
 :func:`exo_at` gives what depends on time alone; :func:`evaluate_controller` the controller's
-output; :func:`closed_loop` dz/dt for that output, with the actuator positions and the
-disturbances. :func:`disturbance_sum` is the one place where the disturbances of a run are
-added up, and :func:`exogenous_path` integrates them alone for plotting.
+output, :func:`engaged_controller` that output as the engine applies it; :func:`closed_loop`
+dz/dt for that output, with the actuator positions and the disturbances.
+:func:`disturbance_sum` is the one place where the disturbances of a run are added up, and
+:func:`exogenous_path` integrates them alone for plotting.
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ class SimSetup:
     u_held0: jnp.ndarray  # (2,) actuator positions [Phi, delta_e] assumed before t = 0
     c0: jnp.ndarray  # (n_c,)
     cparams: Any  # controller parameter pytree
+    # (3,) engagement rates of [delta1, delta2, Phi] [rad/s, rad/s, 1/s] (engaged); 0: none
+    engage_rates: Any = (0.0, 0.0, 0.0)
 
 
 def split_state(z):
@@ -106,6 +109,38 @@ def evaluate_controller(ctrl: AbstractController, setup: SimSetup, t, z, held, e
     return ctrl.compute(sig, c, setup.cparams)
 
 
+def engaged(setup: SimSetup, t, out: ControlOutput) -> ControlOutput:
+    """``out`` with its commands engaged: within a band about the positions held before t = 0
+    that widens at the engagement rates.
+
+    Command j applied is u0_j + clip(lim(u_j) - u0_j, -r_j t, r_j t) while r_j t is below
+    the actuator's range, and the law's own u_j after: u0 = [delta_e, delta_e, Phi] of
+    ``setup.u_held0``, lim the actuator limits, r = ``setup.engage_rates`` [rad/s, rad/s,
+    1/s] (0: no band). The first command is the trim, and no command moves faster than r
+    before the band opens: the bumpless engagement of every controller
+    (hfvlab.control.base). The band is a function of t alone, so it adds no state.
+    """
+    r = jnp.asarray(setup.engage_rates, dtype=jnp.float64)
+    u = setup.u_held0
+    u0 = jnp.stack([u[1], u[1], u[0]])
+    act = setup.actuators
+    lo = jnp.stack([-act.delta_max, -act.delta_max, act.Phi_min])
+    hi = jnp.stack([act.delta_max, act.delta_max, act.Phi_max])
+    band = r * t
+    banded = u0 + jnp.clip(jnp.clip(out.commands, lo, hi) - u0, -band, band)
+    # once the band spans the range, the law's own commands: limiting them before the fault
+    # model would change a faulty actuator's position when the command limit is off
+    active = (r > 0) & (band < hi - lo)
+    return out._replace(commands=jnp.where(active, banded, out.commands))
+
+
+def engaged_controller(ctrl: AbstractController, setup: SimSetup, t, z, held, ex: Exo):
+    """The controller's output at (t, z) with its commands engaged (:func:`engaged`): what
+    the engine applies. Analyses of the loop itself (linearisations) use
+    :func:`evaluate_controller`, the law once engaged."""
+    return engaged(setup, t, evaluate_controller(ctrl, setup, t, z, held, ex))
+
+
 def closed_loop(setup: SimSetup, t, z, out: ControlOutput, ex: Exo):
     """dz/dt for controller output ``out`` at time t, the actuator positions and the
     disturbances."""
@@ -123,7 +158,7 @@ def closed_loop_rhs(ctrl: AbstractController, setup: SimSetup, held):
 
     def f(t, z):
         ex = exo_at(setup, t)
-        return closed_loop(setup, t, z, evaluate_controller(ctrl, setup, t, z, held, ex), ex)[0]
+        return closed_loop(setup, t, z, engaged_controller(ctrl, setup, t, z, held, ex), ex)[0]
 
     return f
 

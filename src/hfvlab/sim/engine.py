@@ -45,7 +45,7 @@ from hfvlab.sim.closed_loop import (
     SimSetup,
     closed_loop,
     closed_loop_rhs,
-    evaluate_controller,
+    engaged_controller,
     exo_at,
     split_state,
 )
@@ -149,7 +149,7 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
     def start(setup: SimSetup):
         z0 = jnp.concatenate([setup.x0, jnp.zeros(N_GM), setup.c0])
         held0 = setup.u_held0
-        out0 = evaluate_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
+        out0 = engaged_controller(ctrl, setup, 0.0, z0, held0, exo_at(setup, 0.0))
         return Carry(z0, held0, out0, jnp.asarray(0, dtype=jnp.int64), jnp.asarray(jnp.inf),
                      jnp.asarray(jnp.inf), jnp.asarray(-1, dtype=jnp.int64))  # fmt: skip
 
@@ -167,17 +167,17 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
                 # skips it in between; under vmap both branches run, as a select)
                 out = jax.lax.cond(
                     (n % cfg.control_every) == 0,
-                    lambda: evaluate_controller(ctrl, setup, t, z, held, ex0),
+                    lambda: engaged_controller(ctrl, setup, t, z, held, ex0),
                     lambda: out_h,
                 )
 
                 def stage(tt, zz, ex):
                     return closed_loop(setup, tt, zz, out, ex)[0]
             else:
-                out = evaluate_controller(ctrl, setup, t, z, held, ex0)
+                out = engaged_controller(ctrl, setup, t, z, held, ex0)
 
                 def stage(tt, zz, ex):
-                    o = evaluate_controller(ctrl, setup, tt, zz, held, ex)
+                    o = engaged_controller(ctrl, setup, tt, zz, held, ex)
                     return closed_loop(setup, tt, zz, o, ex)[0]
 
             k1, pos, dist = closed_loop(setup, t, z, out, ex0)
@@ -229,7 +229,7 @@ def _make_parts(ctrl: AbstractController, cfg: SimConfig):
         z, held, out_h, n, div_t, ev_t, ev_state = carry
         t_end = n * dt
         ex_end = exo_at(setup, t_end)
-        out = out_h if sampled else evaluate_controller(ctrl, setup, t_end, z, held, ex_end)
+        out = out_h if sampled else engaged_controller(ctrl, setup, t_end, z, held, ex_end)
         _, pos, dist = closed_loop(setup, t_end, z, out, ex_end)
         last = _record(setup, t_end, z, out, pos, dist, ex_end)
         recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)

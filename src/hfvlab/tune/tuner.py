@@ -354,6 +354,21 @@ def _ticker(done: list[int], total: int, on_progress):
     return tick
 
 
+def without_gains(sc: Scenario, controller: str) -> Scenario:
+    """``sc`` without the gains it gives ``controller`` (its ``[gains.NAME]`` table, and
+    ``[controller.params]`` when the scenario selects that controller): a search from the
+    controller's own defaults (``hfvlab tune --from-defaults``)."""
+    try:
+        name = get_controller(controller).name
+    except ControllerError as e:
+        raise TuneError(str(e)) from None
+    gains = {k: v for k, v in sc.gains.items() if k != name}
+    ctrl = sc.controller
+    if ctrl.params and ctrl.name in (controller, name):
+        ctrl = ctrl.model_copy(update={"params": {}})
+    return sc.model_copy(update={"gains": gains, "controller": ctrl})
+
+
 def rebuild_command(source, spec: TuneSpec, storage, scheduler, space_file) -> str:
     """The ``hfvlab tune`` command line of these arguments."""
     parts = ["hfvlab tune", source, f"--controller {spec.controller}",
