@@ -222,3 +222,22 @@ def jax_tree_first(tree):
     import jax
 
     return jax.tree_util.tree_map(lambda a: np.asarray(a)[None], tree)
+
+
+def test_fig7_falls_back_to_the_level_with_the_most_kept_runs():
+    """With no level of tables, fig7 shows the level where most runs kept every envelope,
+    counted here by hand: L4 has 3, L5 has 1; a tie goes to the first level."""
+    from hfvlab.campaign.ladder_report import most_kept_level
+
+    rows = [
+        {"level": lv, "status": s}
+        for lv, s in [
+            ("L4", "ok"),
+            ("L4", "ok"),
+            ("L4", "ok"),
+            ("L5", "ok"),
+            ("L5", "left_envelope"),
+        ]
+    ]
+    assert most_kept_level(rows, ["L4", "L5"]) == "L4"
+    assert most_kept_level(rows[3:4] + rows[:1], ["L4", "L5"]) == "L4"

@@ -75,10 +75,11 @@ def test_a_study_headline_with_its_ladder_is_rendered():
                         "kept_lo": 0.2, "kept_hi": 0.9, "clean": 0.0, "clean_lo": 0.0,
                         "clean_hi": 0.56, "ceiling": 1.0}]}  # fmt: skip
     page = render({"s": {"commit": "abc", "date": "d", "kind": "study", "command": "c",
-                         "rows": [], "ladder": ladder}})  # fmt: skip
+                         "rows": [], "ladder": ladder, "wall_s": 531.0}})  # fmt: skip
     # 2/3 = 67 %, the interval as recorded in per cent
     assert "| L5 | pfcc | 3 | 67 % [20 %-90 %] | 0 % [0 %-56 %] | 100 % |" in page
     assert "* PFCC kept it." in page
+    assert "Wall time of the study: 8.8 min." in page  # 531 s / 60
 
 
 def test_docs_record_refuses_bad_input_in_one_line(tmp_path):

@@ -114,7 +114,8 @@ def _start(r: dict) -> str:
 
 
 def _study(e: dict) -> list[str]:
-    L = _ladder(e["ladder"]) if "ladder" in e else []
+    L = [f"Wall time of the study: {e['wall_s'] / 60:.1f} min.", ""] if "wall_s" in e else []
+    L += _ladder(e["ladder"]) if "ladder" in e else []
     L += [
         "| case | controller | status | first event | clean | IAE V [ft s] | IAE h [ft s] "
         "| MACA δ̇e [deg/s] | MACA Φ̇ [1/s] | at a stop | start: δe, Φ moved in 0.1 s |",

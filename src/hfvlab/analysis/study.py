@@ -387,9 +387,11 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
     return write_text_atomic(out / "report.md", "\n".join(L))
 
 
-def study_headline(runs: list[StudyRun], command: str, ladder: dict | None = None) -> dict:
+def study_headline(runs: list[StudyRun], command: str, ladder: dict | None = None,
+                   wall_s: float | None = None) -> dict:  # fmt: skip
     """The study's headline figures for the status page (``analysis.status``); ``ladder``:
-    the ladder's part (``hfvlab.campaign.ladder_report.write_ladder``)."""
+    the ladder's part (``hfvlab.campaign.ladder_report.write_ladder``); ``wall_s``: the
+    study's wall time [s]."""
     keys = ("status", "event_state", "event_time", "clean", "iae_V", "iae_h", "rmse_V",
             "rmse_h", "maca_Phi", "maca_delta_e", "maca_Phi_dot", "maca_delta_e_dot",
             "stop_share", "start_move_delta_e", "start_move_Phi")  # fmt: skip
@@ -398,4 +400,6 @@ def study_headline(runs: list[StudyRun], command: str, ladder: dict | None = Non
     out = {"kind": "study", "command": command, "rows": rows}
     if ladder is not None:
         out["ladder"] = ladder
+    if wall_s is not None:
+        out["wall_s"] = float(wall_s)
     return out

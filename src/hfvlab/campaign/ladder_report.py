@@ -54,6 +54,13 @@ def rates_table(table: list[dict], res: LadderResult) -> str:
     return "\n".join(lines) + "\n"
 
 
+def most_kept_level(rows: list[dict], names: list[str]) -> str:
+    """The level with the most runs that kept every envelope, all controllers together (the
+    first of ``names`` on a tie): fig7's level when no level has tables."""
+    kept = {n: sum(r["status"] == "ok" for r in rows if r["level"] == n) for n in names}
+    return max(names, key=lambda n: (kept[n], -names.index(n)))
+
+
 def write_ladder_runs(path: Path, rows: list[dict]) -> Path:
     """Every run of the ladder, one row each: its level, then the columns of a campaign's
     ``runs.csv`` (status, event, metrics, clean, the draw)."""
@@ -85,7 +92,7 @@ def write_ladder(out: Path, res: LadderResult, spec: LadderSpec, controllers,
     fig6 = fig6_ladder(table, names, controllers, out / "fig6_ladder.png", note)
     tl = table_level(table, spec, controllers)
     trade = tl if spec.tradeoff_level == "table" else spec.tradeoff_level
-    trade = trade or spec.table_order[0]
+    trade = trade or most_kept_level(res.rows, names)
     fig7 = fig7_tradeoff(res.rows, trade, controllers, out / "fig7_tradeoff.png", note)
     within = {lv.name: within_claim(lv.scenario) for lv in res.levels}
     others = [c for c in controllers if c != "pfcc"]

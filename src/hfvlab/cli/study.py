@@ -117,7 +117,8 @@ def reproduce(
     with console.status("study: figures, tables, report"):
         section, head = write_ladder(Path(out), res, spec, names, n)
         report = write_study(Path(out), runs, sc, scenario, time.perf_counter() - t0, section)
-        write_headline(Path(out), study_headline(runs, command_line(ctx), head))
+        write_headline(Path(out), study_headline(runs, command_line(ctx), head,
+                                                 time.perf_counter() - t0))  # fmt: skip
     for r in runs:
         ev = (f" ({r.row['event_state'] or 'state'} at {r.row['event_time']:.3f} s)"
               if r.row["status"] != "ok" else "")  # fmt: skip
