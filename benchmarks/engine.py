@@ -18,13 +18,16 @@ import os
 import sys
 import time
 
-import jax
-import numpy as np
+# a compile, not its load from the persistent cache (hfvlab._cache), unless asked otherwise
+os.environ.setdefault("HFVLAB_JAX_CACHE", "off")
 
-import hfvlab  # noqa: F401
-from hfvlab.scenarios.build import build
-from hfvlab.scenarios.load import load_scenario
-from hfvlab.sim.engine import simulate
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+
+import hfvlab  # noqa: F401, E402
+from hfvlab.scenarios.build import build  # noqa: E402
+from hfvlab.scenarios.load import load_scenario  # noqa: E402
+from hfvlab.sim.engine import simulate  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 from oracle import oracle_rhs  # noqa: E402
@@ -125,6 +128,7 @@ def main() -> None:
     print(f"status of the engine run: {int(np.asarray(st['status']))} (0 = ok)")
     # hfvlab's small-loop flag (docs/decisions.md) or the user's own setting
     print(f"XLA_FLAGS: {os.environ.get('XLA_FLAGS', '')}")
+    print(f"persistent compilation cache: {jax.config.jax_compilation_cache_dir or 'off'}")
 
 
 if __name__ == "__main__":
