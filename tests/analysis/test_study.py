@@ -97,6 +97,13 @@ def test_the_report_says_from_the_run_why_a_baseline_ended_early():
     assert baseline_note([run("pfcc", "left_envelope"), run("cicc", "ok"), run("ciuc", "ok")],
                          "paper") == []  # fmt: skip
     assert baseline_note(both, "quiet") == []  # no runs of that case
+    # Phi at the band's full rate over the whole span (MACA of Phi_dot = the rate)
+    slammed = [run("pfcc", "ok"), run("cicc", "left_envelope", maca_Phi_dot=0.5)]
+    assert baseline_note(slammed, "paper", band_Phi=0.5) == [
+        "cicc ends at 0.349 s (Q envelope): Φ moved at the engagement band's full rate "
+        "(0.5 1/s) all that time: its law asked for more than the band passes."]  # fmt: skip
+    assert baseline_note(slammed, "paper", band_Phi=0.0) == [
+        "cicc ends at 0.349 s (Q envelope)."]  # fmt: skip
 
 
 def test_the_report_describes_the_scenario_it_ran():

@@ -207,10 +207,13 @@ def ordering(runs: list[StudyRun], case: str, labels=CONTROLLERS,
     return out
 
 
-def baseline_note(runs: list[StudyRun], case: str) -> list[str]:
+def baseline_note(runs: list[StudyRun], case: str, band_Phi: float = 0.0,
+                  band_open_s: float = math.inf) -> list[str]:  # fmt: skip
     """For each comparison controller that did not fly the case: where it ended and what its
-    actuators did up to then, from its own run (the stop share, and the moves of the first
-    0.1 s against the bumpless bounds)."""
+    actuators did up to then, from its own run (the stop share, the moves of the first 0.1 s
+    against the bumpless bounds, and whether Φ moved at the engagement band's full rate
+    ``band_Phi`` [1/s] throughout, before the band opens at ``band_open_s``, so that its law
+    asked for more than the band passes)."""
     rows = {x.label: x.row for x in runs if x.case == case}
     out = []
     for c in ("cicc", "ciuc"):
@@ -226,6 +229,10 @@ def baseline_note(runs: list[StudyRun], case: str) -> list[str]:
             facts.append(f"δe moved {de:.3g} deg and Φ {P:.3g} in the first 0.1 s")
         elif r["event_time"] < 0.1:
             facts.append("within the first 0.1 s")
+        rate = r.get("maca_Phi_dot", math.nan)
+        if band_Phi > 0 and r["event_time"] < band_open_s and rate >= 0.99 * band_Phi:
+            facts.append(f"Φ moved at the engagement band's full rate ({band_Phi:g} 1/s) "
+                         "all that time: its law asked for more than the band passes")  # fmt: skip
         out.append(what + (": " + "; ".join(facts) if facts else "") + ".")
     return out
 
@@ -377,7 +384,9 @@ def write_study(out: Path, runs: list[StudyRun], sc: Scenario, source: str,
             "Does the paper's ordering hold?",
             "",
         ]
-        L += as_bullets(ordering(runs, case) + baseline_note(runs, case))
+        rate = sc.initial.engage_rate_Phi
+        opens = (sc.actuators.Phi_max - sc.actuators.Phi_min) / rate if rate > 0 else math.inf
+        L += as_bullets(ordering(runs, case) + baseline_note(runs, case, rate, opens))
         L += ["", f"![Fig. 3]({figs[case][0].name})", "", f"![Fig. 4]({figs[case][1].name})", "",
               f"![Fig. 5]({figs[case][2].name})", ""]  # fmt: skip
     L += ["## Files", "",

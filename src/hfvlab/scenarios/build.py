@@ -280,6 +280,17 @@ def built_run_bytes(b: Built) -> int:
                      int(b.setup.c0.shape[0]), n_diag)  # fmt: skip
 
 
+_COMPUTE: dict = {}
+
+
+def _compiled_compute(ctrl: AbstractController):
+    """``ctrl.compute`` compiled once per controller class and name in this process."""
+    key = (type(ctrl), ctrl.name)
+    if key not in _COMPUTE:
+        _COMPUTE[key] = jax.jit(lambda sig, c, p: ctrl.compute(sig, c, p))
+    return _COMPUTE[key]
+
+
 def check_interface_and_initial(b: Built, source: str) -> None:
     """Evaluate the controller once at t = 0: shapes, finiteness, initial envelope."""
     s = b.setup
@@ -287,12 +298,17 @@ def check_interface_and_initial(b: Built, source: str) -> None:
         jnp.asarray(0.0), s.x0, s.u_held0[0], s.u_held0[1], b.context.ref0, b.context.env0
     )
     name = b.controller.name
-    try:
-        out = b.controller.compute(sig, s.c0, s.cparams)
-    except Exception as e:  # a user controller may fail in any way; say so in one line
-        raise ScenarioError(
-            source, "controller", f"{name}: compute() failed at t = 0: {e}"
-        ) from None
+    try:  # compiled, as the engine will: op by op, the first evaluation costs seconds
+        out, traced = _compiled_compute(b.controller)(sig, s.c0, s.cparams), True
+    except Exception:  # evaluated op by op below, for the error that names the cause
+        out, traced = None, False
+    if out is None:
+        try:
+            out = b.controller.compute(sig, s.c0, s.cparams)
+        except Exception as e:  # a user controller may fail in any way; say so in one line
+            raise ScenarioError(
+                source, "controller", f"{name}: compute() failed at t = 0: {e}"
+            ) from None
     checks = [
         (np.shape(out.commands) == (3,),
          f"commands must have shape (3,), got {np.shape(out.commands)}"),
@@ -311,7 +327,8 @@ def check_interface_and_initial(b: Built, source: str) -> None:
         if not np.all(np.isfinite(np.asarray(arr))):
             raise ScenarioError(source, "controller", f"{name}: non-finite {label} at t = 0")
     try:  # the engine compiles compute(): Python control flow on traced values fails there
-        jax.eval_shape(b.controller.compute, sig, s.c0, s.cparams)
+        if not traced:
+            jax.eval_shape(b.controller.compute, sig, s.c0, s.cparams)
     except Exception as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise ScenarioError(
