@@ -1,4 +1,6 @@
 # hfvlab: set-up, the paper's study, and the test suite. Needs only python3 (>= 3.11).
+# The install leaves byte-compiling to the first import: it halves the install's time
+# (docs/decisions.md).
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -10,8 +12,7 @@ install: $(STAMP)
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip 2>/dev/null || true
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --no-compile --disable-pip-version-check -e '.[dev]'
 	@touch $(STAMP)
 
 demo: install
