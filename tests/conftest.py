@@ -20,10 +20,8 @@ if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
 # One compilation cache for the whole suite (hfvlab._cache): its pytest workers, CLI calls,
 # examples and Dask workers compile many loops alike. It lives beside the suite, not in the
 # user's cache, so that a run of the suite starts from what the suite itself stored.
-# Every compile is stored: the small ones of a build recur in every subprocess.
 os.environ.setdefault(
     "HFVLAB_JAX_CACHE", os.path.join(os.path.dirname(__file__), "..", ".pytest_cache", "hfvlab-jax")
 )
-os.environ.setdefault("HFVLAB_JAX_CACHE_MIN_SECONDS", "0")
 
 import hfvlab  # noqa: E402,F401  (switches JAX to float64 before any test)

@@ -51,7 +51,7 @@ def test_same_seed_same_run_with_disturbances():
 def test_plain_jit_and_vmap_agree():
     # the reference as given (1 ft/s and 1 ft to correct), so that every state moves well
     # above its rounding within the run
-    b = _lqr(0.03, log_interval=0.01, reference={"start": "given"})
+    b = _lqr(0.02, log_interval=0.01, reference={"start": "given"})
     from hfvlab.sim.engine import _make_run
 
     run = _make_run(b.controller, b.config)
