@@ -86,7 +86,7 @@ def positions_from_factors(cfg: ActuatorConfig, sigma, nu, commands):
 _FAR = 1.0e6
 
 
-def _range(cfg: ActuatorConfig):
+def position_range(cfg: ActuatorConfig):
     """(lowest, highest) [delta1, delta2, Phi] (3,) of the limits."""
     lo = jnp.stack([-cfg.delta_max, -cfg.delta_max, cfg.Phi_min])
     hi = jnp.stack([cfg.delta_max, cfg.delta_max, cfg.Phi_max])
@@ -98,7 +98,7 @@ def extreme_commands(cfg: ActuatorConfig):
     command limits with ``cfg.limit_commands``, otherwise commands far past every position
     limit (the chain is monotone for sigma >= 0, so these give its range)."""
     lim = jnp.asarray(cfg.limit_commands)
-    lo, hi = _range(cfg)
+    lo, hi = position_range(cfg)
     return jnp.where(lim, lo, -_FAR), jnp.where(lim, hi, _FAR)
 
 
@@ -108,7 +108,7 @@ def inputs_at_limits(cfg: ActuatorConfig, sigma, nu, commands):
     c = jnp.asarray(commands)
     pos = positions_from_factors(cfg, sigma, nu, c)
     p = jnp.stack([pos["delta1"], pos["delta2"], pos["Phi"]])
-    lo, hi = _range(cfg)
+    lo, hi = position_range(cfg)
     at_stop = (p <= lo) | (p >= hi) | (jnp.asarray(sigma) == 0.0)
     cmd_limited = jnp.asarray(cfg.limit_commands) & ((c <= lo) | (c >= hi))
     return at_stop | cmd_limited

@@ -27,6 +27,15 @@ def fail(message: str) -> None:
     raise typer.Exit(code=2)
 
 
+#: --scheduler of the commands that fly through the campaign executor; each gives its default
+Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        help="'local': a LocalCluster on all cores; 'inline': this process; or a Dask "
+        "scheduler address"
+    ),
+]
+
 Overrides = Annotated[
     list[str] | None,
     typer.Option("--set", help="dotted override KEY=VALUE, e.g. faults.elevator1.sigma=0.5"),

@@ -8,6 +8,7 @@ import typer
 
 from hfvlab.cli._common import (
     Overrides,
+    Scheduler,
     _build,
     _load,
     app,
@@ -140,13 +141,7 @@ def tune(
     storage: Annotated[
         str | None, typer.Option(help="Optuna storage URL (default: SQLite in DIR)")
     ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            help="'inline' (default): in this process; 'local': a LocalCluster on "
-            "all cores; or a Dask scheduler address"
-        ),
-    ] = "inline",  # fmt: skip
+    scheduler: Scheduler = "inline",
     out: Annotated[
         str, typer.Option(help="output directory", callback=writable_dir)
     ] = "results/tune",

@@ -8,6 +8,7 @@ import typer
 
 from hfvlab.cli._common import (
     Overrides,
+    Scheduler,
     _load,
     app,
     command_line,
@@ -33,13 +34,7 @@ def reproduce(
     controllers: Annotated[
         str, typer.Option(help="comma-separated controllers of the ladder")
     ] = "pfcc,cicc,ciuc,lqdob",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            help="'local' (default): a LocalCluster on all cores; 'inline': this "
-            "process; or a Dask scheduler address"
-        ),
-    ] = "local",  # fmt: skip
+    scheduler: Scheduler = "local",
     overrides: Overrides = None,
 ) -> None:
     """The paper's study: the ladder of difficulty on held-out draws with its verdicts, and

@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hfvlab.actuators.chain import ActuatorConfig, positions_from_factors
+from hfvlab.actuators.chain import ActuatorConfig, position_range, positions_from_factors
 from hfvlab.actuators.faults import FaultArrays, fault_factors
 from hfvlab.control.base import AbstractController, ControlOutput, Signals
 from hfvlab.disturbances.gauss_markov import (
@@ -123,9 +123,7 @@ def engaged(setup: SimSetup, t, out: ControlOutput) -> ControlOutput:
     r = jnp.asarray(setup.engage_rates, dtype=jnp.float64)
     u = setup.u_held0
     u0 = jnp.stack([u[1], u[1], u[0]])
-    act = setup.actuators
-    lo = jnp.stack([-act.delta_max, -act.delta_max, act.Phi_min])
-    hi = jnp.stack([act.delta_max, act.delta_max, act.Phi_max])
+    lo, hi = position_range(setup.actuators)
     band = r * t
     banded = u0 + jnp.clip(jnp.clip(out.commands, lo, hi) - u0, -band, band)
     # once the band spans the range, the law's own commands: limiting them before the fault
