@@ -25,6 +25,9 @@ RUN = textwrap.dedent(
     """
     import sys, hashlib
     import hfvlab, jax, numpy as np
+    hits = []
+    jax.monitoring.register_event_listener(
+        lambda event, **kw: hits.append(event) if event.endswith("/cache_hits") else None)
     from hfvlab.scenarios.load import load_scenario
     from hfvlab.scenarios.build import build
     from hfvlab.sim.engine import simulate
@@ -36,12 +39,12 @@ RUN = textwrap.dedent(
     for k in sorted(k for k in recs if k != "diag"):
         h.update(np.ascontiguousarray(np.asarray(recs[k])).tobytes())
     print("records:", h.hexdigest())
+    print("hits:", len(hits))
     """
 )
 
 
 def _fly(cache, scenario):
-    # only the run's loop is stored (the default threshold), so the names compare exactly
     env = {**os.environ, ENV: str(cache), ENV + "_MIN_SECONDS": "0.5"}
     p = subprocess.run([sys.executable, "-c", RUN, scenario], env=env, capture_output=True,
                        text=True, cwd=ROOT, check=True)  # fmt: skip
@@ -50,14 +53,14 @@ def _fly(cache, scenario):
 
 
 def test_a_run_loaded_from_the_cache_equals_one_compiled_afresh(tmp_path):
-    """The second process finds the loop the first stored, and its records are the same to
-    the last bit (a hash of every record array)."""
+    """The second process loads what the first stored (JAX's cache-hit events), and its
+    records are the same to the last bit (a hash of every record array)."""
     scenario = str(ROOT / "scenarios" / "paper.toml")
     cache = tmp_path / "jax"
     first = _fly(cache, scenario)
     assert first["cache"] == str(cache)
-    stored = sorted(p.name for p in cache.iterdir())
-    assert stored, "the first process stored nothing"
+    assert any(p.name.startswith("jit_run") for p in cache.iterdir()), "the loop not stored"
+    assert first["hits"] == "0"
     second = _fly(cache, scenario)
+    assert int(second["hits"]) >= 1  # the loop, at least, loaded rather than compiled
     assert second["records"] == first["records"]
-    assert sorted(p.name for p in cache.iterdir()) == stored  # loaded, not compiled again
