@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from hfvlab.analysis.fixed_time import filter_settling_times
 from hfvlab.control.asymmetric_blf import asymmetric_blf, transformed_error
-from hfvlab.control.fixed_time_filter import FilterGains, settling_time_bound
+from hfvlab.control.fixed_time_filter import FilterGains, filter_powers, settling_time_bound
 from hfvlab.control.signed_power import sg, signed_power, signed_powers
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 
@@ -113,6 +113,16 @@ def test_signed_powers_share_one_logarithm_and_equal_each_power():
         np.testing.assert_allclose(np.asarray(g), np.sign(x) * np.abs(x) ** p, rtol=1e-13, atol=0)
     # the derivative stays finite (zero) at x = 0 for p > 1, as signed_power's
     assert float(jax.grad(lambda v: signed_powers(v, 5 / 3)[0])(0.0)) == 0.0
+
+
+@pytest.mark.parametrize("p1, q1", [(1.1, 0.9), (1.02, 0.98), (1.2, 0.7), (1.0, 1.0)])
+def test_filter_powers_equal_each_power(p1, q1):
+    """The four powers of (8) that the filter takes, each by its shortcut (p1 + q1 = 2, the
+    linear filter, or neither), against NumPy's |e|^p sgn(e), an independent evaluation."""
+    e = np.concatenate([-np.logspace(-8, 3, 23), [0.0], np.logspace(-8, 3, 23)])
+    got = filter_powers(jnp.asarray(e), p1, q1)
+    for p, g in zip((p1, q1, 2 * p1 - 1, 2 * q1 - 1), got, strict=True):
+        np.testing.assert_allclose(np.asarray(g), np.sign(e) * np.abs(e) ** p, rtol=1e-13, atol=0)
 
 
 def test_lemma3_bound_and_lyapunov_equations():

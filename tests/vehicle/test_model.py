@@ -9,7 +9,14 @@ import pytest
 from oracle import oracle_rhs, random_points
 
 from hfvlab.vehicle import get_vehicle
-from hfvlab.vehicle.decomposition import decomposed_rhs
+from hfvlab.vehicle.decomposition import (
+    alpha_regressors,
+    channel_terms,
+    decomposed_rhs,
+    gamma_regressors,
+    pitch_regressors,
+    velocity_regressors,
+)
 from hfvlab.vehicle.dynamics import ganged_inputs, rhs
 
 VEHICLES = ["parker2007", "parker2007-rigid"]
@@ -79,6 +86,26 @@ def test_decomposition_rebuilds_full_model(case):
     assert np.max(np.abs(got - full) / scale) <= 1e-11
     orc = np.array([oracle_rhs(X[i], U[i, 0], U[i, 1], p, dist[i])[:5] for i in range(N)])
     assert np.max(np.abs(got - orc) / scale) <= 1e-11
+
+
+def test_channel_terms_equal_the_inner_products_of_the_regressors(case):
+    """The written-out zeta_x^T f_x, zeta_x^T g_x that the controllers evaluate equal the
+    inner products of the regressor vectors of (4)-(5), computed here in NumPy."""
+    p, X, U, _ = case
+
+    def products(x, u):
+        rv, rg = velocity_regressors(p, x, u[1]), gamma_regressors(p, x)
+        ra, rq = alpha_regressors(p, x), pitch_regressors(p, x, u[0])
+        return [np.dot(np.asarray(r.zeta), np.asarray(getattr(r, k)))
+                for r in (rv, rg, ra, rq) for k in ("f", "g")]  # fmt: skip
+
+    got = np.asarray(
+        jax.jit(jax.vmap(lambda x, u: jnp.stack(channel_terms(p, x, u[0], u[1]))))(X, U)
+    )
+    want = np.array([products(X[i], U[i]) for i in range(0, N, 10)])
+    # order of ChannelTerms: f_V, g_V, f_gamma, g_gamma, f_alpha, g_alpha, f_Q, g_Q
+    scale = np.abs(want) + np.array([1.0, 1.0, 1e-3, 1e-3, 1e-3, 1.0, 1e-3, 1e-3])
+    assert np.max(np.abs(got[::10] - want) / scale) <= 1e-12
 
 
 def test_canard_cancels_elevator_lift():

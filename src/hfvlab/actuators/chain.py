@@ -62,12 +62,13 @@ def positions_from_factors(cfg: ActuatorConfig, sigma, nu, commands):
     # jnp.where rather than a Python branch: limit_commands is a leaf of the setup, so
     # scenarios with either reading can be batched together
     lim = jnp.asarray(cfg.limit_commands)
-    d1c = jnp.where(lim, jnp.clip(commands[0], -cfg.delta_max, cfg.delta_max), commands[0])
-    d2c = jnp.where(lim, jnp.clip(commands[1], -cfg.delta_max, cfg.delta_max), commands[1])
-    phic = jnp.where(lim, jnp.clip(commands[2], cfg.Phi_min, cfg.Phi_max), commands[2])
-    d1 = jnp.clip(sigma[0] * d1c + nu[0], -cfg.delta_max, cfg.delta_max)
-    d2 = jnp.clip(sigma[1] * d2c + nu[1], -cfg.delta_max, cfg.delta_max)
-    phi = jnp.clip(sigma[2] * phic + nu[2], cfg.Phi_min, cfg.Phi_max)
+    lo, hi = position_range(cfg)
+    # the three channels as one (3,) operation: the same arithmetic per entry, in one kernel
+    c = jnp.asarray(commands)
+    cl = jnp.where(lim, jnp.clip(c, lo, hi), c)
+    p = jnp.clip(sigma * cl + nu, lo, hi)
+    d1c, d2c, phic = cl[0], cl[1], cl[2]
+    d1, d2, phi = p[0], p[1], p[2]
     return {
         "delta1": d1,
         "delta2": d2,

@@ -47,7 +47,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hfvlab._small import small_dot as _dot
 from hfvlab.control.base import (
     AbstractController,
     ControllerError,
@@ -64,12 +63,7 @@ from hfvlab.control.lumped_observer import (
     observer_bandwidths,
     observer_derivatives,
 )
-from hfvlab.vehicle.decomposition import (
-    alpha_regressors,
-    gamma_regressors,
-    pitch_regressors,
-    velocity_regressors,
-)
+from hfvlab.vehicle.decomposition import channel_terms
 from hfvlab.vehicle.parameters import VehicleParams
 
 CHANNELS = ("V", "h", "gamma", "alpha", "Q")
@@ -237,12 +231,9 @@ class ConventionalBackstepping(AbstractController):
         s = jnp.stack([z[0], z[1] - chi[0], z[2] - chi[1], z[3] - chi[2], z[4]])
         mu, tau = self.barrier_terms(s, sig.env, cp)
 
-        rv = velocity_regressors(nom, x, sig.delta_e)
-        rg, ra = gamma_regressors(nom, x), alpha_regressors(nom, x)
-        rq = pitch_regressors(nom, x, sig.Phi)
-        gg, ga = _dot(rg.zeta, rg.g), _dot(ra.zeta, ra.g)
-        gq, gv = _dot(rq.zeta, rq.g), _dot(rv.zeta, rv.g)
-        fV, fQ = _dot(rv.zeta, rv.f), _dot(rq.zeta, rq.f)
+        ct = channel_terms(nom, x, sig.Phi, sig.delta_e)
+        gg, ga, gq, gv = ct.g_gamma, ct.g_alpha, ct.g_Q, ct.g_V
+        fV, fQ = ct.f_V, ct.f_Q
 
         extra, theta_dot = self.robust_terms(x, s, mu, theta, cp)
         sdot = -cp.k * s + tau + extra
@@ -251,8 +242,8 @@ class ConventionalBackstepping(AbstractController):
         sdot = sdot.at[4].add(-mu[3] * ga * s[3] / mu[4])
 
         gamma_cmd = (r.h_dot - cp.c[0] * chi[0] - dhat[1] + sdot[1]) / V
-        alpha_cmd = (gd_dot - _dot(rg.zeta, rg.f) - cp.c[1] * chi[1] - dhat[2] + sdot[2]) / gg
-        Q_cmd = (ad_dot - _dot(ra.zeta, ra.f) - cp.c[2] * chi[2] - dhat[3] + sdot[3]) / ga
+        alpha_cmd = (gd_dot - ct.f_gamma - cp.c[1] * chi[1] - dhat[2] + sdot[2]) / gg
+        Q_cmd = (ad_dot - ct.f_alpha - cp.c[2] * chi[2] - dhat[3] + sdot[3]) / ga
         rest_Q = Qd_dot - dhat[4] + sdot[4]
         rest_V = r.V_dot - dhat[0] + sdot[0]
         delta = (rest_Q - fQ) / gq
@@ -260,7 +251,7 @@ class ConventionalBackstepping(AbstractController):
         Phi_m, de_m, fV_m, fQ_m = sig.Phi, sig.delta_e, fV, fQ
         if sig.actuate is not None:
             # f_V needs delta_e and f_Q needs Phi: one fixed-point pass through the actuators
-            at = lambda d, P: drift_at_commands(sig.actuate, nom, x, rv, rq, d, P, cp.zeta_sum)
+            at = lambda d, P: drift_at_commands(sig.actuate, nom, x, d, P, cp.zeta_sum)
             Phi_m, de_m, fV_m, fQ_m = at(delta, Phi_cmd)
             delta = (rest_Q - fQ_m) / gq
             Phi_cmd = (rest_V - fV_m) / gv
@@ -279,7 +270,7 @@ class ConventionalBackstepping(AbstractController):
         )  # fmt: skip
         xhat_dot, dhat_dot = observer_derivatives(
             cp.observer, x[:5], xhat, dhat_obs, cp.obs_omega,
-            (V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga, fQ_m + gq * de_m),
+            (V, gamma, alpha, Q, fV_m + gv * Phi_m, ct, fQ_m + gq * de_m),
         )  # fmt: skip
         parts = [f_filters, chi_dot, theta_dot, xhat_dot, dhat_dot]
         each = delta / cp.zeta_sum

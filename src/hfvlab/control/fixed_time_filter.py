@@ -9,7 +9,7 @@ before filtering (command-filtered backstepping's usual magnitude limit).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import jax
 import jax.numpy as jnp
@@ -22,12 +22,15 @@ from hfvlab.control.signed_power import signed_powers
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class FilterGains:
+    """The gains of (8). The powers p1, q1 are static (part of the compiled structure, not
+    traced): :func:`fixed_time_filter` then needs fewer exponentials for the common cases."""
+
     tau1: float
     tau2: float
     iota1: float
     iota2: float
-    p1: float
-    q1: float
+    p1: float = field(metadata=dict(static=True))
+    q1: float = field(metadata=dict(static=True))
 
     @property
     def p2(self):
@@ -38,12 +41,33 @@ class FilterGains:
         return 2 * self.q1 - 1
 
 
+def filter_powers(e, p1: float, q1: float):
+    """[e]^p1, [e]^q1, [e]^(2 p1 - 1), [e]^(2 q1 - 1) of (8), for static p1, q1.
+
+    The powers are most of the cost of a controller evaluation (docs/decisions.md), so the
+    identities below save exponentials; the values agree with :func:`signed_powers` to a
+    few ulp: [e]^(2p-1) = [e]^p |e|^p / |e|, and [e]^q = e |e| / |e|^p when p + q = 2
+    (§5's 1.1, 0.9 and the working form's 1.02, 0.98). p1 = q1 = 1 is the linear filter.
+    """
+    if p1 == 1.0 and q1 == 1.0:
+        return e, e, e, e
+    ae = jnp.abs(e)
+    pos = ae > 0
+    safe = jnp.where(pos, ae, 1.0)
+    if p1 + q1 == 2.0:
+        (ep1,) = signed_powers(e, p1)
+        eq1 = jnp.where(pos, e * ae / jnp.where(pos, jnp.abs(ep1), 1.0), 0.0)
+    else:
+        ep1, eq1 = signed_powers(e, p1, q1)
+    return ep1, eq1, ep1 * jnp.abs(ep1) / safe, eq1 * jnp.abs(eq1) / safe
+
+
 def fixed_time_filter(state, x_r, g: FilterGains, limit=None):
     """d/dt [x1, x2] of eq. (8) for input ``x_r`` (optionally limited to |x_r| <= limit)."""
     if limit is not None:
         x_r = jnp.clip(x_r, -limit, limit)
     e = state[0] - x_r
-    ep1, eq1, ep2, eq2 = signed_powers(e, g.p1, g.q1, 2 * g.p1 - 1, 2 * g.q1 - 1)
+    ep1, eq1, ep2, eq2 = filter_powers(e, g.p1, g.q1)
     x1_dot = state[1] - g.tau1 * ep1 - g.iota1 * eq1
     x2_dot = -g.tau2 * ep2 - g.iota2 * eq2
     return jnp.stack([x1_dot, x2_dot])

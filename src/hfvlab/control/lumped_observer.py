@@ -15,33 +15,23 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hfvlab._small import small_dot as _dot
 from hfvlab.control.base import ControllerError
-from hfvlab.vehicle.decomposition import (
-    alpha_regressors,
-    gamma_regressors,
-    pitch_regressors,
-    velocity_regressors,
-)
+from hfvlab.vehicle.decomposition import channel_terms
 
 
-def channel_model(V, gamma, alpha, Q, Vdot, rg, gg, ra, ga, Qdot):
+def channel_model(V, gamma, alpha, Q, Vdot, ct, Qdot):
     """m_x (5,): V_dot, h_dot = V gamma (the approximation of (5)), gamma_dot, alpha_dot,
-    Q_dot, from the regressors of the gamma and alpha channels and the given V_dot, Q_dot."""
-    return jnp.stack([Vdot, V * gamma, _dot(rg.zeta, rg.f) + gg * alpha,
-                      _dot(ra.zeta, ra.f) + ga * Q, Qdot])  # fmt: skip
+    Q_dot, from the gamma and alpha channels' terms ``ct``
+    (:class:`hfvlab.vehicle.decomposition.ChannelTerms`) and the given V_dot, Q_dot."""
+    return jnp.stack([Vdot, V * gamma, ct.f_gamma + ct.g_gamma * alpha,
+                      ct.f_alpha + ct.g_alpha * Q, Qdot])  # fmt: skip
 
 
 def model_at(nominal, x, Phi, delta_e):
     """m_x (5,) of the nominal vehicle at state x and actuator positions (Phi, delta_e)."""
-    rv = velocity_regressors(nominal, x, delta_e)
-    rg, ra = gamma_regressors(nominal, x), alpha_regressors(nominal, x)
-    rq = pitch_regressors(nominal, x, Phi)
-    return channel_model(
-        x[0], x[2], x[3], x[4], _dot(rv.zeta, rv.f) + _dot(rv.zeta, rv.g) * Phi, rg,
-        _dot(rg.zeta, rg.g), ra, _dot(ra.zeta, ra.g),
-        _dot(rq.zeta, rq.f) + _dot(rq.zeta, rq.g) * delta_e,
-    )  # fmt: skip
+    ct = channel_terms(nominal, x, Phi, delta_e)
+    return channel_model(x[0], x[2], x[3], x[4], ct.f_V + ct.g_V * Phi, ct,
+                         ct.f_Q + ct.g_Q * delta_e)  # fmt: skip
 
 
 # compiled once per process: evaluated op by op, the model was most of a run's build
@@ -73,15 +63,14 @@ def initial_estimate(how: str, nominal, x0, u0, xdot0=None):
     raise ControllerError(f"observer_init must be 'at_rest', 'measured' or 'zero' (got {how!r})")
 
 
-def drift_at_commands(actuate, nominal, x, rv, rq, delta, Phi, zeta_sum):
+def drift_at_commands(actuate, nominal, x, delta, Phi, zeta_sum):
     """(Phi, delta_e, zeta_V^T f_V, zeta_Q^T f_Q) at the actuator positions that the elevator
     command ``delta`` (the total, sent as delta / zeta_sum to each surface) and ``Phi``
     produce now (``Signals.actuate``): f_V needs delta_e and f_Q needs Phi, which the same
     laws command."""
     Phi_p, de_p = actuate(jnp.stack([delta / zeta_sum, delta / zeta_sum, Phi]))
-    fV = _dot(rv.zeta, velocity_regressors(nominal, x, de_p).f)
-    fQ = _dot(rq.zeta, pitch_regressors(nominal, x, Phi_p).f)
-    return Phi_p, de_p, fV, fQ
+    ct = channel_terms(nominal, x, Phi_p, de_p)
+    return Phi_p, de_p, ct.f_V, ct.f_Q
 
 
 def observer_rhs(x5, xhat, dhat, model, omega):

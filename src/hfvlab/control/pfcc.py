@@ -47,7 +47,7 @@ Two forms, chosen with the parameter ``form``:
 
 The controller's state (26) is :class:`PFCCState`; each of the five loops has its law
 (:func:`altitude_law`, :func:`flight_path_law`, :func:`attack_law`, :func:`pitch_law`,
-:func:`velocity_law`).
+:func:`velocity_law`), and :func:`inverted_laws` divides all five by their gains at once.
 """
 
 from __future__ import annotations
@@ -62,7 +62,6 @@ import jax.numpy as jnp
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from hfvlab._small import small_dot as _dot
 from hfvlab.control.asymmetric_blf import asymmetric_blf
 from hfvlab.control.base import (
     AbstractController,
@@ -83,12 +82,7 @@ from hfvlab.control.lumped_observer import (
 from hfvlab.control.pitch_braking import braked_pitch_rate
 from hfvlab.control.signed_power import sg, signed_powers
 from hfvlab.control.switching_term import switching_coefficients, switching_term
-from hfvlab.vehicle.decomposition import (
-    alpha_regressors,
-    gamma_regressors,
-    pitch_regressors,
-    velocity_regressors,
-)
+from hfvlab.vehicle.decomposition import channel_terms
 from hfvlab.vehicle.parameters import VehicleParams
 
 #: §5 gains (the printed form). Filter gains: §5 prints "tau1 = tau2 = 1, tau2 = 0.25"; hfvlab
@@ -310,43 +304,46 @@ class PFCCState(NamedTuple):
                                 self.d_hat])  # fmt: skip
 
 
-def _law(cp: PFCCParams, c_, gain, Z_i, xi=1.0):
-    """(13): u = -xi c sg(Z xi c | eps) / (phi g) printed, -xi c / (phi g) exact."""
-    printed = -xi * c_ * sg(Z_i * xi * c_, cp.eps)
+def inverted_laws(cp: PFCCParams, c_, gain, Z, xi):
+    """(13) for all five loops at once, order V, h, gamma, alpha, Q: u = -xi c sg(Z xi c | eps)
+    / (phi g) printed, -xi c / (phi g) exact. ``c_`` (5,) holds each loop's numerator, ``gain``
+    (5,) its phi zeta^T g, ``xi`` (5,) the fault estimates (1 where there is none). One
+    vector operation instead of five scalar ones: the arithmetic of each entry is unchanged."""
+    printed = -xi * c_ * sg(Z * xi * c_, cp.eps)
     return (cp.exact * (-xi * c_) + (1.0 - cp.exact) * printed) / gain
 
 
-def altitude_law(cp, fb, phi, comp_gamma, h_dot_r, V, Z):
-    """h -> gamma_cmd [rad], (13) with the compensator chi_gamma of (9)."""
-    gamma_c = fb[1] + phi[1] * comp_gamma - phi[1] * h_dot_r
-    return _law(cp, gamma_c, phi[1] * V, Z[1])
+def altitude_law(fb, phi, comp_gamma, h_dot_r):
+    """h -> gamma_cmd: the numerator of (13) with the compensator chi_gamma of (9); the
+    gain is phi_h V."""
+    return fb[1] + phi[1] * comp_gamma - phi[1] * h_dot_r
 
 
-def flight_path_law(cp, fb, phi, comp_alpha, gd_dot, rg, gg, V, Z, beta):
-    """gamma -> alpha_cmd [rad], with the (weighted) cross term of the altitude loop."""
-    alpha_c = (fb[2] + phi[2] * comp_alpha - phi[2] * gd_dot + phi[2] * _dot(rg.zeta, rg.f)
-               + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
-    return _law(cp, alpha_c, phi[2] * gg, Z[2])
+def flight_path_law(cp, fb, phi, comp_alpha, gd_dot, fg, V, Z, beta):
+    """gamma -> alpha_cmd, with the (weighted) cross term of the altitude loop; the gain is
+    phi_gamma zeta_gamma^T g_gamma."""
+    return (fb[2] + phi[2] * comp_alpha - phi[2] * gd_dot + phi[2] * fg
+            + cp.w_h * Z[1] * phi[1] * V * beta[2])  # fmt: skip
 
 
-def attack_law(cp, fb, phi, comp_Q, ad_dot, fa, gg, ga, Z, beta):
-    """alpha -> Q_cmd [rad/s], with the cross term of the flight-path loop."""
-    Q_c = (fb[3] + phi[3] * comp_Q - phi[3] * ad_dot + phi[3] * fa
-           + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
-    return _law(cp, Q_c, phi[3] * ga, Z[3])
+def attack_law(fb, phi, comp_Q, ad_dot, fa, gg, Z, beta):
+    """alpha -> Q_cmd, with the cross term of the flight-path loop; the gain is
+    phi_alpha zeta_alpha^T g_alpha."""
+    return (fb[3] + phi[3] * comp_Q - phi[3] * ad_dot + phi[3] * fa
+            + Z[2] * phi[2] * gg * beta[3])  # fmt: skip
 
 
-def pitch_law(cp, fb, phi, fQ, gq, ga, Qd_dot, Z, beta, xi_delta):
-    """Q -> the elevator command delta_cmd [rad] (the paper's "delta_c" of (13)) and u_Q."""
-    u_Q = (fb[4] + phi[4] * fQ - phi[4] * Qd_dot
-           + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
-    return _law(cp, u_Q, phi[4] * gq, Z[4], xi_delta), u_Q
+def pitch_law(fb, phi, fQ, ga, Qd_dot, Z, beta):
+    """Q -> u_Q, the numerator of the elevator command delta_cmd (the paper's "delta_c" of
+    (13)); the gain is phi_Q zeta_Q^T g_Q, the fault estimate xi_delta."""
+    return (fb[4] + phi[4] * fQ - phi[4] * Qd_dot
+            + Z[3] * phi[3] * ga * beta[4])  # fmt: skip
 
 
-def velocity_law(cp, fb, phi, fV, gv, V_dot_r, Z, xi_Phi):
-    """V -> Phi_cmd and u_V."""
-    u_V = fb[0] + phi[0] * fV - phi[0] * V_dot_r
-    return _law(cp, u_V, phi[0] * gv, Z[0], xi_Phi), u_V
+def velocity_law(fb, phi, fV, V_dot_r):
+    """V -> u_V, the numerator of Phi_cmd; the gain is phi_V zeta_V^T g_V, the fault
+    estimate xi_Phi."""
+    return fb[0] + phi[0] * fV - phi[0] * V_dot_r
 
 
 class PFCC(AbstractController):
@@ -511,22 +508,23 @@ class PFCC(AbstractController):
         # partial_drag_feedforward: f_V at delta_e* + w (delta_e - delta_e*), written so that
         # w = 1 (the switch off) gives the measured delta_e of (4) to the bit
         de_drag = sig.delta_e - (1.0 - cp.drag_w) * (sig.delta_e - cp.de_trim)
-        rv = velocity_regressors(nom, x, de_drag)
-        rg = gamma_regressors(nom, x)
-        ra = alpha_regressors(nom, x)
-        rq = pitch_regressors(nom, x, sig.Phi)
-        gg = _dot(rg.zeta, rg.g)  # zeta_gamma^T g_gamma [1/s]
-        ga = _dot(ra.zeta, ra.g)  # zeta_alpha^T g_alpha = 1
-        gq = _dot(rq.zeta, rq.g)  # zeta_Q^T g_Q [1/s^2]
-        gv = _dot(rv.zeta, rv.g)  # zeta_V^T g_V [ft/s^2]
-        fV = _dot(rv.zeta, rv.f)  # zeta_V^T f_V at the measured delta_e
-        fQ = _dot(rq.zeta, rq.f)  # zeta_Q^T f_Q at the measured Phi
-        fa = _dot(ra.zeta, ra.f)  # zeta_alpha^T f_alpha [rad/s]
+        # zeta_x^T f_x, zeta_x^T g_x of (4)-(5): f_V at de_drag, f_Q at the measured Phi
+        ct = channel_terms(nom, x, sig.Phi, de_drag)
+        gg, ga, gq, gv = ct.g_gamma, ct.g_alpha, ct.g_Q, ct.g_V
+        fV, fQ, fa = ct.f_V, ct.f_Q, ct.f_alpha
 
         comp = cp.c1 * chi + cp.c2 * chi**3
-        gamma_cmd = altitude_law(cp, fb, phi, comp[0], r.h_dot, V, Z)
-        alpha_cmd = flight_path_law(cp, fb, phi, comp[1], gd_dot, rg, gg, V, Z, beta)
-        Q_cmd = attack_law(cp, fb, phi, comp[2], ad_dot, fa, gg, ga, Z, beta)
+        u_V = velocity_law(fb, phi, fV, r.V_dot)
+        u_Q = pitch_law(fb, phi, fQ, ga, Qd_dot, Z, beta)
+        numerators = jnp.stack([
+            u_V, altitude_law(fb, phi, comp[0], r.h_dot),
+            flight_path_law(cp, fb, phi, comp[1], gd_dot, ct.f_gamma, V, Z, beta),
+            attack_law(fb, phi, comp[2], ad_dot, fa, gg, Z, beta), u_Q,
+        ])  # fmt: skip
+        one = jnp.ones_like(V)
+        u = inverted_laws(cp, numerators, phi * jnp.stack([gv, V, gg, ga, gq]), Z,
+                          jnp.stack([xi_P, one, one, one, xi_d]))  # fmt: skip
+        Phi_cmd, gamma_cmd, alpha_cmd, Q_cmd, delta_cmd = u[0], u[1], u[2], u[3], u[4]
         # pitch_braking: the command filter gets a pitch rate whose attack-angle rate the
         # elevator can stop within the room to alpha_d; the gap (9) keeps the unlimited Q_cmd,
         # so the compensator chi_Q absorbs the cut
@@ -535,8 +533,6 @@ class PFCC(AbstractController):
             f_a = fa + (dhat[3] if cp.observer else 0.0)
             Q_in = braked_pitch_rate(Q_cmd, f_a, ad, ad_dot, alpha, cp.brake[0], cp.brake[1],
                                      cp.brake_rate)  # fmt: skip
-        delta_cmd, u_Q = pitch_law(cp, fb, phi, fQ, gq, ga, Qd_dot, Z, beta, xi_d)
-        Phi_cmd, u_V = velocity_law(cp, fb, phi, fV, gv, r.V_dot, Z, xi_P)
 
         # disturbance_observer: x_hat_dot = model of (4)-(5) + d_hat + l1 (x - x_hat),
         # d_hat_dot = l2 (x - x_hat), one per channel, on the nominal regressors and the
@@ -545,11 +541,11 @@ class PFCC(AbstractController):
         # give them, or its d_hat would absorb the laws' own corrections.
         Phi_m, de_m, fV_m, fQ_m = sig.Phi, sig.delta_e, fV, fQ
         if sig.actuate is not None and cp.observer:
-            Phi_m, de_m, fV_m, fQ_m = drift_at_commands(sig.actuate, nom, x, rv, rq, delta_cmd,
-                                                        Phi_cmd, cp.zeta_sum)  # fmt: skip
+            Phi_m, de_m, fV_m, fQ_m = drift_at_commands(sig.actuate, nom, x, delta_cmd, Phi_cmd,
+                                                        cp.zeta_sum)  # fmt: skip
         xhat_dot, dhat_dot = observer_derivatives(
             cp.observer, x[:5], xhat, dhat, cp.obs_omega,
-            (V, gamma, alpha, Q, fV_m + gv * Phi_m, rg, gg, ra, ga, fQ_m + gq * de_m),
+            (V, gamma, alpha, Q, fV_m + gv * Phi_m, ct, fQ_m + gq * de_m),
         )  # fmt: skip
 
         # the three command filters (8) as one vector operation

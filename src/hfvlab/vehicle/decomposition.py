@@ -142,3 +142,51 @@ def decomposed_rhs(p: VehicleParams, x, Phi, delta_e, disturbance=None):
         _dot(rq.zeta, rq.f + rq.g * delta_e),
     ])  # fmt: skip
     return nominal + lumped_disturbances(p, x, Phi, delta_e, disturbance)
+
+
+class ChannelTerms(NamedTuple):
+    """The inner products zeta_x^T f_x and zeta_x^T g_x of the channels of (4)-(5)."""
+
+    f_V: jnp.ndarray  # zeta_V^T f_V [ft/s^2]
+    g_V: jnp.ndarray  # zeta_V^T g_V [ft/s^2], the gain of Phi
+    f_gamma: jnp.ndarray  # zeta_gamma^T f_gamma [rad/s]
+    g_gamma: jnp.ndarray  # zeta_gamma^T g_gamma [1/s], the gain of alpha
+    f_alpha: jnp.ndarray  # zeta_alpha^T f_alpha [rad/s]
+    g_alpha: jnp.ndarray  # zeta_alpha^T g_alpha = 1, the gain of Q
+    f_Q: jnp.ndarray  # zeta_Q^T f_Q [rad/s^2]
+    g_Q: jnp.ndarray  # zeta_Q^T g_Q [1/s^2], the gain of delta_e
+
+
+def channel_terms(p: VehicleParams, x, Phi, delta_e) -> ChannelTerms:
+    """zeta_x^T f_x and zeta_x^T g_x of (4)-(5) at state ``x``, ``Phi`` (in f_Q) and
+    ``delta_e`` [rad] (in f_V), written out.
+
+    The same values as the inner products of the regressors above, to rounding. The
+    controllers evaluate them at every RK4 stage: written out, they share one q̄, one cos and
+    one sin, and build no vectors of mostly zero entries, which XLA on the CPU would split
+    into a kernel per entry."""
+    V, h, gamma, alpha = x[0], x[1], x[2], x[3]
+    qbar = dynamic_pressure(V, h, p.rho0, p.h0, p.h_s)
+    ca, cg, sgam = jnp.cos(alpha), jnp.cos(gamma), jnp.sin(gamma)
+    a2 = alpha * alpha
+    a3 = a2 * alpha
+    k = p.k_ec
+    CT_Phi = p.CTPhi_a3 * a3 + p.CTPhi_a2 * a2 + p.CTPhi_a * alpha + p.CTPhi_0
+    CT = p.CT_a3 * a3 + p.CT_a2 * a2 + p.CT_a * alpha + p.CT_0
+    CD = (p.CD_a2 * a2 + p.CD_a * alpha + (p.CD_de2 + k**2 * p.CD_dc2) * delta_e**2
+          + (p.CD_de + k * p.CD_dc) * delta_e + p.CD_0)  # fmt: skip
+    CM = p.CM_a2 * a2 + p.CM_a * alpha + p.CM_0
+    qS_m = qbar * (p.S / p.m)
+    qS_mV = qS_m / V
+    g_cos_V = p.g * cg / V
+    qS_I = qbar * (p.S / p.Iyy)
+    return ChannelTerms(
+        f_V=qS_m * (CT * ca - CD) - p.g * sgam,
+        g_V=qS_m * ca * CT_Phi,
+        f_gamma=qS_mV * p.CL_0 - g_cos_V,
+        g_gamma=qS_mV * p.CL_a,
+        f_alpha=g_cos_V - qS_mV * (p.CL_a * alpha + p.CL_0),
+        g_alpha=jnp.ones_like(V),
+        f_Q=qS_I * (p.zT * (CT_Phi * Phi + CT) + p.cbar * CM),
+        g_Q=qS_I * p.cbar * (p.CM_de + k * p.CM_dc),
+    )
