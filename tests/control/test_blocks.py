@@ -12,7 +12,13 @@ from hypothesis import strategies as st
 from hfvlab.analysis.fixed_time import filter_settling_times
 from hfvlab.control.asymmetric_blf import asymmetric_blf, transformed_error
 from hfvlab.control.fixed_time_filter import FilterGains, filter_powers, settling_time_bound
-from hfvlab.control.signed_power import sg, signed_power, signed_powers
+from hfvlab.control.signed_power import (
+    common_root,
+    rational_signed_powers,
+    sg,
+    signed_power,
+    signed_powers,
+)
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 
 Q, NU = 3 / 5, 0.05  # §5
@@ -113,6 +119,20 @@ def test_signed_powers_share_one_logarithm_and_equal_each_power():
         np.testing.assert_allclose(np.asarray(g), np.sign(x) * np.abs(x) ** p, rtol=1e-13, atol=0)
     # the derivative stays finite (zero) at x = 0 for p > 1, as signed_power's
     assert float(jax.grad(lambda v: signed_powers(v, 5 / 3)[0])(0.0)) == 0.0
+
+
+@pytest.mark.parametrize("ps", [(5 / 3, 3 / 5), (1.1, 0.9), (0.7, 1.3, 2.0), (1 / 7, 0.123)])
+def test_rational_signed_powers_equal_each_power(ps):
+    """[x]^p through one shared root (5/3 and 3/5: the 15th root) or, without a small common
+    denominator (0.123), through signed_powers; against NumPy's |x|^p sgn(x)."""
+    x = np.concatenate([-np.logspace(-8, 3, 23), [0.0], np.logspace(-8, 3, 23)])
+    got = rational_signed_powers(jnp.asarray(x), *ps)
+    for p, g in zip(ps, got, strict=True):
+        np.testing.assert_allclose(np.asarray(g), np.sign(x) * np.abs(x) ** p, rtol=1e-13, atol=0)
+    # the common denominators, by hand: 5/3 = 25/15, 3/5 = 9/15; 0.123 has none below 60
+    assert common_root(5 / 3, 3 / 5) == (15, [25, 9])
+    assert common_root(1.1, 0.9) == (10, [11, 9])
+    assert common_root(1 / 7, 0.123) is None
 
 
 @pytest.mark.parametrize("p1, q1", [(1.1, 0.9), (1.02, 0.98), (1.2, 0.7), (1.0, 1.0)])

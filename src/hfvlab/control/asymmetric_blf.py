@@ -28,10 +28,14 @@ def asymmetric_blf(s, k_L, k_H, k_L_dot, k_H_dot) -> BLF:
     """Z, phi, varsigma of eq. (10)-(11) and beta_x (below (15))."""
     a = k_H - s
     b = k_L + s
-    Z = k_H * k_L * s / (a * b)
-    phi = k_H * k_L * (s**2 + k_H * k_L) / (a**2 * b**2)
-    varsigma = k_H * k_L_dot * s**2 / (a * b**2) - k_L * k_H_dot * s**2 / (a**2 * b)
-    beta = a * b / (k_H * k_L)
+    # three divisions instead of five: the BLF is evaluated at every RK4 stage
+    ia, ib = 1.0 / a, 1.0 / b
+    kk = k_H * k_L
+    iab = ia * ib
+    Z = kk * s * iab
+    phi = kk * (s**2 + kk) * iab**2
+    varsigma = s**2 * iab * (k_H * k_L_dot * ib - k_L * k_H_dot * ia)
+    beta = a * b / kk
     return BLF(Z, phi, varsigma, beta)
 
 

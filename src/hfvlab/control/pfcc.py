@@ -80,7 +80,7 @@ from hfvlab.control.lumped_observer import (
     observer_derivatives,
 )
 from hfvlab.control.pitch_braking import braked_pitch_rate
-from hfvlab.control.signed_power import sg, signed_powers
+from hfvlab.control.signed_power import rational_signed_powers, sg
 from hfvlab.control.switching_term import switching_coefficients, switching_term
 from hfvlab.vehicle.decomposition import channel_terms
 from hfvlab.vehicle.parameters import VehicleParams
@@ -251,8 +251,10 @@ class PFCCParams:
     nominal: VehicleParams
     k1: jnp.ndarray  # kappa_{x,1}, order V, h, gamma, alpha, Q
     k2: jnp.ndarray  # kappa_{x,2}
-    p: float
-    q: float
+    # the powers of (13): static (not tuned), so that their shared root is known at compile
+    # time (control.signed_power.rational_signed_powers)
+    p: float = field(metadata=dict(static=True))
+    q: float = field(metadata=dict(static=True))
     nu: float
     eps: float
     l: jnp.ndarray  # switching coefficients
@@ -499,7 +501,7 @@ class PFCC(AbstractController):
         # kappa_1 [Z]^p + kappa_2 psi(Z) + vartheta_hat phi sg(Z phi | eps) + varsigma, for all
         # five channels at once (order V, h, gamma, alpha, Q); disturbance_observer adds
         # phi d_hat, which cancels the estimated d_x, since every law (13) divides by phi g
-        Z_p, Z_q = signed_powers(Z, cp.p, cp.q)
+        Z_p, Z_q = rational_signed_powers(Z, cp.p, cp.q)
         fb = (cp.k1 * Z_p + cp.k2 * switching_term(Z, cp.q, cp.nu, cp.l, Z_q)
               + th * phi * sg(Z * phi, eps) + vs)  # fmt: skip
         if cp.observer:

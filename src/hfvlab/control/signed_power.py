@@ -30,6 +30,31 @@ def signed_powers(x, *ps):
     return tuple(jnp.where(pos, sx * jnp.exp(p * log_ax), 0.0) for p in ps)
 
 
+def common_root(*ps, most: int = 60):
+    """(d, [a_i]) with p_i = a_i / d exactly in floating point for the smallest d <= ``most``,
+    or None: the powers are then integer powers of one root |x|^(1/d)."""
+    for d in range(1, most + 1):
+        a = [round(p * d) for p in ps]
+        if all(ai > 0 and ai / d == p for ai, p in zip(a, ps, strict=True)):
+            return d, a
+    return None
+
+
+def rational_signed_powers(x, *ps):
+    """[x]^p for each static p of ``ps``: as :func:`signed_powers`, with one exponential in
+    all when the powers share a small denominator d (PFCC's 5/3 and 3/5: d = 15). The
+    powers are then products of the root |x|^(1/d), which costs multiplications only."""
+    root = common_root(*ps)
+    if root is None:
+        return signed_powers(x, *ps)
+    d, a = root
+    ax = jnp.abs(x)
+    pos = ax > 0
+    sx = jnp.sign(x)
+    y = jnp.exp(jnp.log(jnp.where(pos, ax, 1.0)) / d)
+    return tuple(jnp.where(pos, sx * y**ai, 0.0) for ai in a)
+
+
 def sg(x, eps):
     """sg(x|eps) = x / sqrt(x^2 + eps^2) (below eq. (15)); |x| - x sg(x|eps) <= eps."""
     return x / jnp.sqrt(x**2 + eps**2)
