@@ -81,7 +81,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=300.0)
     ap.add_argument("--baseline-seconds", type=float, default=10.0)
     ap.add_argument("--controller", default="lqr")
-    ap.add_argument("--repeat", type=int, default=3, help="compiled runs timed (the best kept)")
+    ap.add_argument("--repeat", type=int, default=5, help="compiled runs timed (the best kept)")
     a = ap.parse_args()
     overrides = [f"duration={a.seconds}", f"controller={a.controller!r}".replace("'", '"'),
                  "uncertainty.sample=false", "disturbances.gauss_markov.enabled=false",
@@ -105,7 +105,12 @@ def main() -> None:
             runs.append(time.perf_counter() - t0)
         times[loop] = (first - min(runs), min(runs), np.asarray(recs["x"]))
     run = times[True][1]
-    same = np.array_equal(times[False][2], times[True][2])
+    a, b_ = times[False][2], times[True][2]
+    same = np.array_equal(a, b_)
+    # XLA fuses the two forms differently, which may round a few operations differently
+    # (relative to each state's largest magnitude over the run)
+    scale = np.maximum(np.max(np.abs(a), axis=0), 1e-300)
+    rel = float(np.max(np.max(np.abs(a - b_), axis=0) / scale))
     lqr_b = b if a.controller == "lqr" else build(sc, "lqr", check_initial=False)
     base_t, _ = python_baseline(lqr_b, a.baseline_seconds, sc.dt)
     base = base_t * a.seconds / a.baseline_seconds
@@ -116,7 +121,7 @@ def main() -> None:
     for loop, label in ((False, "stages traced three times"), (True, "stage loop (default)")):
         c, r, _ = times[loop]
         print(f"{label:<27} compile {c:7.2f} s, compiled run {r:7.2f} s (best of {a.repeat})")
-    print(f"records of the two forms bit-identical: {same}")
+    print(f"records of the two forms bit-identical: {same} (largest relative difference {rel:.1e})")
     print(
         f"python RK4, numpy oracle + LQR: {base:8.2f} s (scaled from "
         f"{a.baseline_seconds:g} s of the same closed-loop LQR run)"
