@@ -105,12 +105,12 @@ def main() -> None:
             runs.append(time.perf_counter() - t0)
         times[loop] = (first - min(runs), min(runs), np.asarray(recs["x"]))
     run = times[True][1]
-    a, b_ = times[False][2], times[True][2]
-    same = np.array_equal(a, b_)
+    x_traced, x_loop = times[False][2], times[True][2]
+    same = np.array_equal(x_traced, x_loop)
     # XLA fuses the two forms differently, which may round a few operations differently
     # (relative to each state's largest magnitude over the run)
-    scale = np.maximum(np.max(np.abs(a), axis=0), 1e-300)
-    rel = float(np.max(np.max(np.abs(a - b_), axis=0) / scale))
+    scale = np.maximum(np.max(np.abs(x_traced), axis=0), 1e-300)
+    rel = float(np.max(np.max(np.abs(x_traced - x_loop), axis=0) / scale))
     lqr_b = b if a.controller == "lqr" else build(sc, "lqr", check_initial=False)
     base_t, _ = python_baseline(lqr_b, a.baseline_seconds, sc.dt)
     base = base_t * a.seconds / a.baseline_seconds
