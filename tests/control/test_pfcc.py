@@ -3,14 +3,16 @@
 import csv
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
+import jax
 import numpy as np
 import pytest
 from pins import FULL_PAPER_SCENARIO_STATUS, PRINTED_FORM_ENDS_BEFORE_S
 from typer.testing import CliRunner
 
 from hfvlab.cli import app
-from hfvlab.control.pfcc import PAPER_GAINS, PFCC, SWITCHES, WORKING_GAINS
+from hfvlab.control.pfcc import PAPER_GAINS, PFCC, SWITCHES, WORKING_GAINS, inverted_laws
 from hfvlab.reference.envelopes import ENVELOPE_STATES
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
@@ -353,3 +355,27 @@ def test_a_gain_of_the_wrong_type_is_refused_in_one_line():
         with pytest.raises(ScenarioError, match=msg) as e:
             build(load_scenario(PAPER, ["duration=0.1", bad]))
         assert "\n" not in str(e.value)
+
+
+def test_inverted_laws_are_eq_13_in_both_forms():
+    """(13) printed: u = -xi c sg(Z xi c | eps) / (phi g); exact: u = -xi c / (phi g). The
+    expected values are NumPy's, written from the equation; the switch is static, so each
+    form compiles only its own branch."""
+    rng = np.random.default_rng(13)
+    c_, gain, Z = rng.normal(size=5), rng.uniform(0.5, 2.0, 5), rng.normal(size=5)
+    xi, eps = rng.uniform(0.5, 1.5, 5), 0.17
+    w = Z * xi * c_
+    printed = -xi * c_ * (w / np.sqrt(w**2 + eps**2)) / gain
+    exact = -xi * c_ / gain
+    for flag, want in ((False, printed), (True, exact)):
+        got = np.asarray(inverted_laws(SimpleNamespace(exact=flag, eps=eps), c_, gain, Z, xi))
+        np.testing.assert_allclose(got, want, rtol=1e-14)
+    # the working form inverts exactly, the printed form does not: two compiled structures
+    on = PFCC().resolve_params({"form": "working"})
+    off = dict(on, exact_inversion=False)
+    sc = load_scenario(PAPER, ["duration=1", *QUIET])
+    b = build(sc)
+    cp_on, _ = PFCC().init(b.context, on)
+    cp_off, _ = PFCC().init(b.context, off)
+    assert (cp_on.exact, cp_off.exact) == (True, False)
+    assert jax.tree_util.tree_structure(cp_on) != jax.tree_util.tree_structure(cp_off)

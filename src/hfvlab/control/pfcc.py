@@ -268,7 +268,9 @@ class PFCCParams:
     filt: FilterGains  # gains as (3,) arrays: the gamma, alpha and Q filters
     w_h: float  # Lyapunov weight of the altitude BLF in the cross term
     leak_target: float  # 0 (printed) or 1 (working)
-    exact: float  # 1.0: exact inversion; 0.0: printed sg form
+    # exact inversion (True) or the printed sg form (False) of (13): static, so that the
+    # form not chosen costs nothing in the compiled loop
+    exact: bool = field(metadata=dict(static=True))
     eps_chi: float  # <= 0: printed sgn
     norm: float  # 1.0: normalized fault adaptation; 0.0: printed
     zeta_sum: float  # zeta_e1 + zeta_e2 (healthy elevator gain)
@@ -311,8 +313,9 @@ def inverted_laws(cp: PFCCParams, c_, gain, Z, xi):
     / (phi g) printed, -xi c / (phi g) exact. ``c_`` (5,) holds each loop's numerator, ``gain``
     (5,) its phi zeta^T g, ``xi`` (5,) the fault estimates (1 where there is none). One
     vector operation instead of five scalar ones: the arithmetic of each entry is unchanged."""
-    printed = -xi * c_ * sg(Z * xi * c_, cp.eps)
-    return (cp.exact * (-xi * c_) + (1.0 - cp.exact) * printed) / gain
+    if cp.exact:
+        return (-xi * c_) / gain
+    return (-xi * c_ * sg(Z * xi * c_, cp.eps)) / gain
 
 
 def altitude_law(fb, phi, comp_gamma, h_dot_r):
@@ -444,7 +447,7 @@ class PFCC(AbstractController):
             filt=_stacked(filter_gains(prm)),
             w_h=prm["cross_weight"] / V0**2 if prm["weighted_cross_terms"] else 1.0,
             leak_target=1.0 if prm["leak_to_nominal"] else 0.0,
-            exact=1.0 if prm["exact_inversion"] else 0.0,
+            exact=bool(prm["exact_inversion"]),
             eps_chi=prm["eps_chi"] if prm["smooth_compensator"] else -1.0,
             norm=1.0 if prm["normalized_adaptation"] else 0.0,
             zeta_sum=float(ctx.actuators.zeta_e1 + ctx.actuators.zeta_e2),
