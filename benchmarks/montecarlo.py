@@ -33,7 +33,7 @@ import hfvlab  # noqa: F401
 from hfvlab.campaign.campaign import CampaignSpec, local_cluster, run_campaign
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import load_scenario
-from hfvlab.sim.engine import simulate
+from hfvlab.sim.engine import for_campaigns, simulate
 
 
 def _maxrss_mib():
@@ -75,6 +75,8 @@ def main() -> None:
     print(
         f"single run (this process, compiled): {single:.2f} s wall, {single_cpu:.2f} core-seconds"
     )
+    form = "stage loop" if for_campaigns(b.config).stage_loop else "stages traced three times"
+    print(f"the campaigns' RK4 form (hfvlab.sim.engine.for_campaigns): {form}")
 
     client, cluster = local_cluster()  # the campaign's own: one pinned worker per CPU
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()

@@ -50,6 +50,24 @@ def test_a_campaign_equals_its_runs_one_at_a_time(tmp_path):
             assert (math.isnan(a) and math.isnan(c)) or abs(a - c) <= 1e-12 * max(1.0, abs(a)), m
 
 
+def test_a_campaign_flies_the_engine_form_of_its_run_length(monkeypatch):
+    """Campaigns trace RK4's later stages three times from UNROLLED_FROM_STEPS steps on
+    (docs/decisions.md), and keep the stage loop below: the rule of for_campaigns."""
+    import dataclasses
+
+    import hfvlab.campaign.execute as ex
+    from hfvlab.scenarios.build import build
+    from hfvlab.sim.engine import UNROLLED_FROM_STEPS
+
+    seen = []
+    monkeypatch.setattr(ex, "simulate_batch", lambda ctrl, cfg, setups: seen.append(cfg))
+    b = build(short("duration=0.1"), "lqr", check_initial=False)
+    for n in (UNROLLED_FROM_STEPS - 1, UNROLLED_FROM_STEPS):
+        cfg = dataclasses.replace(b.config, n_steps=n)
+        ex.simulate_padded([dataclasses.replace(b, config=cfg)], 2, stop_at_event=True)
+    assert [(c.stage_loop, c.stop_at_event) for c in seen] == [(True, True), (False, True)]
+
+
 def test_stopping_a_batch_at_its_events_leaves_the_rows_unchanged(tmp_path):
     """montecarlo.stop_at_event (the default) ends a batch once each run in it has had its
     first event; the rows use metrics up to that event, so they equal those of runs flown

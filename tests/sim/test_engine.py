@@ -1,5 +1,7 @@
 """The engine: determinism, transforms, convergence order, reference solution, failures."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -8,8 +10,10 @@ from scipy.integrate import solve_ivp
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.schema import Scenario
 from hfvlab.sim.engine import (
+    UNROLLED_FROM_STEPS,
     SimConfig,
     closed_loop_rhs,
+    for_campaigns,
     simulate,
     simulate_batch,
     stack_setups,
@@ -66,6 +70,21 @@ def test_plain_jit_and_vmap_agree():
     for got in (np.asarray(jitted["x"]), np.asarray(batched["x"])[1]):
         err = np.abs(got - x_plain)
         assert np.all(err <= 1e-13 * scale), (err / scale).max(axis=0)
+
+
+def test_the_two_rk4_forms_agree_to_rounding():
+    """RK4's later stages as one loop (single runs) and traced three times (long campaigns,
+    for_campaigns) are the same arithmetic: records agree to rounding, 1e-13 relative to
+    each state's scale, as in the test above."""
+    b = _lqr(0.05, log_interval=0.01, reference={"start": "given"})
+    loop, _ = simulate(b.controller, b.config, b.setup)
+    traced, _ = simulate(b.controller, dataclasses.replace(b.config, stage_loop=False), b.setup)
+    x_loop, x_traced = np.asarray(loop["x"]), np.asarray(traced["x"])
+    scale = np.max(np.abs(x_loop), axis=0)
+    assert np.all(np.abs(x_traced - x_loop) <= 1e-13 * scale)
+    # the campaigns' rule (docs/decisions.md): traced three times from UNROLLED_FROM_STEPS on
+    at = lambda n: for_campaigns(dataclasses.replace(b.config, n_steps=n)).stage_loop
+    assert (at(UNROLLED_FROM_STEPS - 1), at(UNROLLED_FROM_STEPS)) == (True, False)
 
 
 def test_rk4_fourth_order_on_smooth_problem():

@@ -19,7 +19,7 @@ from hfvlab.analysis.run_metrics import run_row
 from hfvlab.control.registry import get_controller
 from hfvlab.scenarios.build import build
 from hfvlab.scenarios.load import validate
-from hfvlab.sim.engine import simulate_batch, stack_setups
+from hfvlab.sim.engine import for_campaigns, simulate_batch, stack_setups
 from hfvlab.vehicle.parameters import COEFFICIENT_NAMES
 
 from .sampling import run_scenario
@@ -52,14 +52,15 @@ def with_gains(sc, name: str, gains: dict):
 
 
 def simulate_padded(builts, batch: int, stop_at_event: bool = False):
-    """Records and status of ``builts`` run as one vmap batch padded to ``batch`` members;
+    """Records and status of ``builts`` run as one vmap batch padded to ``batch`` members,
+    in the campaigns' form of the engine (:func:`hfvlab.sim.engine.for_campaigns`);
     ``stop_at_event``: the batch ends once every member has had its first event."""
     if not 1 <= len(builts) <= batch:
         raise ValueError(f"{len(builts)} runs do not fit a batch of {batch}")
     setups = [b.setup for b in builts]
     setups += [setups[-1]] * (batch - len(setups))
     b0 = builts[0]
-    cfg = dataclasses.replace(b0.config, stop_at_event=bool(stop_at_event))
+    cfg = dataclasses.replace(for_campaigns(b0.config), stop_at_event=bool(stop_at_event))
     return simulate_batch(b0.controller, cfg, stack_setups(setups))
 
 

@@ -95,8 +95,22 @@ class SimConfig:
     # constraint violated or diverged); the records after it repeat the last one logged
     stop_at_event: bool = False
     # RK4's three later stages as one loop (sim.rk4.rk4_step_looped): the controller is
-    # compiled once per step instead of three times (docs/decisions.md)
+    # compiled once per step instead of three times (docs/decisions.md); campaigns of long
+    # runs trace them three times instead (for_campaigns)
     stage_loop: bool = True
+
+
+#: A campaign whose runs take at least this many steps traces RK4's later stages three
+#: times: the compile takes longer, once per worker, and every run is faster
+#: (docs/decisions.md). Below it, the compile would cost more than the runs save.
+UNROLLED_FROM_STEPS = 100_000
+
+
+def for_campaigns(cfg: SimConfig) -> SimConfig:
+    """``cfg`` as a campaign flies it: RK4's stages traced three times when a run takes at
+    least :data:`UNROLLED_FROM_STEPS` steps. The choice depends on the scenario alone, so
+    serial, distributed, resumed and replayed runs of a campaign fly the same kernel."""
+    return dataclasses.replace(cfg, stage_loop=cfg.n_steps < UNROLLED_FROM_STEPS)
 
 
 def _bad_state(x):
