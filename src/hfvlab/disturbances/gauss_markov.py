@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
+from hfvlab.disturbances.threefry_normal import standard_normal
+
 GM_ORDER = ("V", "h", "gamma", "alpha", "Q")
 
 
@@ -46,7 +48,8 @@ def held_noise(key, duration: float, noise_period: float, n: int = 5):
     per seed, so a shortened run is the beginning of the long one.
     """
     n_samples = int(round(duration / noise_period)) + 2
-    return jax.random.normal(key, (n_samples, n), dtype=jnp.float64)
+    # jax.random.normal's values, drawn faster (disturbances.threefry_normal)
+    return standard_normal(key, (n_samples, n))
 
 
 def noise_at(noise, noise_period, t):
