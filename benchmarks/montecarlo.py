@@ -6,9 +6,10 @@ starts it) kept for all N, so that the workers compile once. A warm-up campaign 
 per worker comes first, untimed in the ratios, and its wall time is printed: it is the
 compile, or its load from the persistent cache (hfvlab._cache), which a machine pays once.
 ``--no-warmup`` leaves it out, and the first campaign's time then includes it.
-The single run is ``hfvlab.sim.engine.simulate`` in this process,
-after its compile. Peak memory is the largest resident set of each worker (ru_maxrss) and of
-this process. Prints its figures; not a test.
+The single run is ``hfvlab.sim.engine.simulate`` in this process, after its compile. It is
+timed before the campaigns and again after them, since the machine's pace drifts.
+Peak memory is the largest resident set of each worker (ru_maxrss) and of this process.
+Prints its figures; not a test.
 
 Every run flies the whole scenario (``montecarlo.stop_at_event = false``) unless
 ``--stop-at-event`` is given: a campaign's default ends a batch once each of its runs has had
@@ -40,6 +41,14 @@ def _maxrss_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _single_run(b) -> tuple[float, float]:
+    """Wall and CPU seconds of one compiled single run. Its cost is its CPU time: XLA may
+    spread one run over several cores, which a campaign's pinned workers cannot."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    jax.block_until_ready(simulate(b.controller, b.config, b.setup))
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenario", default="scenarios/paper.toml")
@@ -62,12 +71,7 @@ def main() -> None:
 
     b = build(sc, a.controller, a.scenario)
     jax.block_until_ready(simulate(b.controller, b.config, b.setup))  # compile
-    t0, c0 = time.perf_counter(), time.process_time()
-    jax.block_until_ready(simulate(b.controller, b.config, b.setup))
-    single = time.perf_counter() - t0
-    # the core-seconds of the single run: XLA may spread one run over several cores, which
-    # a campaign's pinned workers cannot, so its cost is its CPU time, not its wall time
-    single_cpu = time.process_time() - c0
+    single, single_cpu = _single_run(b)
     print(
         f"machine: {os.cpu_count()} cores; scenario {a.scenario}, {sc.duration:g} s at "
         f"dt = {sc.dt:g} s, controller {a.controller}"
@@ -96,6 +100,7 @@ def main() -> None:
                     f"from the cache included): {time.perf_counter() - t0:.1f} s",
                     flush=True,
                 )
+        walls = []
         for n, bs in [(int(x), bs) for bs in batch_sizes for x in a.sizes.split(",")]:
             spec = CampaignSpec(n, (a.controller,), 0, min(bs, n))
             with tempfile.TemporaryDirectory() as d:
@@ -108,6 +113,17 @@ def main() -> None:
                 f"{n:>5} {spec.batch:>5} {wall:>9.1f} {60 * n / wall:>9.1f} {wall / n:>11.2f} "
                 f"{cores * wall / n / single_cpu:>20.2f}",
                 flush=True,
+            )
+            walls.append((n, spec.batch, wall))
+        # the machine's pace drifts: the single run again, after the campaigns, and the ratios
+        # against the mean of the two
+        _, after_cpu = _single_run(b)
+        mean_cpu = 0.5 * (single_cpu + after_cpu)
+        print(f"single run after the campaigns: {after_cpu:.2f} core-seconds")
+        for n, bs, wall in walls:
+            print(
+                f"N = {n}, batch {bs}: core-s/run / mean of the two single runs "
+                f"{cores * wall / n / mean_cpu:.2f}"
             )
         peaks = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
         for w, m in peaks.items():
