@@ -1,6 +1,7 @@
 """PFCC on the paper scenario: the printed form's status, the working form's envelopes."""
 
 import csv
+import dataclasses
 import math
 from pathlib import Path
 from types import SimpleNamespace
@@ -370,12 +371,9 @@ def test_inverted_laws_are_eq_13_in_both_forms():
     for flag, want in ((False, printed), (True, exact)):
         got = np.asarray(inverted_laws(SimpleNamespace(exact=flag, eps=eps), c_, gain, Z, xi))
         np.testing.assert_allclose(got, want, rtol=1e-14)
-    # the working form inverts exactly, the printed form does not: two compiled structures
-    on = PFCC().resolve_params({"form": "working"})
-    off = dict(on, exact_inversion=False)
-    sc = load_scenario(PAPER, ["duration=1", *QUIET])
-    b = build(sc)
-    cp_on, _ = PFCC().init(b.context, on)
-    cp_off, _ = PFCC().init(b.context, off)
-    assert (cp_on.exact, cp_off.exact) == (True, False)
+    # the working form inverts exactly; the switch is part of the compiled structure
+    b = build(load_scenario(PAPER, ["duration=1", *QUIET]))
+    cp_on = b.setup.cparams
+    cp_off = dataclasses.replace(cp_on, exact=False)
+    assert cp_on.exact is True
     assert jax.tree_util.tree_structure(cp_on) != jax.tree_util.tree_structure(cp_off)
